@@ -1,0 +1,19 @@
+//! myoflow's built-in components, one folder per kind group (the part before the dot in a graph's
+//! `kind = "filter.butterworth"`), one component per file.
+
+pub mod math;
+
+use myoflow_engine::{Registry, RegistryError};
+
+/// Registers every built-in kind.
+pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
+    reg.register::<math::gain::Gain>()?;
+    Ok(())
+}
+
+/// A registry holding every built-in kind.
+pub fn builtin_registry() -> Registry {
+    let mut reg = Registry::new();
+    register_all(&mut reg).expect("built-in kind names are valid and unique");
+    reg
+}

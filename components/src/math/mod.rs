@@ -1,0 +1,3 @@
+//! Arithmetic on signals.
+
+pub mod gain;

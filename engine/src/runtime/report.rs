@@ -1,0 +1,139 @@
+//! What a run reports when it ends.
+
+use std::fmt::Write as _;
+use std::time::Duration;
+
+use crate::runtime::clock::ClockMode;
+use crate::runtime::partition::Partition;
+use crate::runtime::stats::Percentiles;
+use crate::time::{Rate, Span};
+
+#[derive(Clone, Debug)]
+pub struct ComponentReport {
+    pub id: String,
+    pub kind: String,
+    pub rate: Rate,
+    pub thread: String,
+    pub steps: u64,
+    pub step_ns: Percentiles,
+    /// Wall clock only.
+    pub lateness_ns: Percentiles,
+    pub overruns: u64,
+    pub rejected: u64,
+    /// Samples lost on the component's inputs (ring overwritten before a mean/window read them).
+    pub lost: u64,
+    /// Samples dropped on its inputs because their stamp was not after the previous one.
+    pub out_of_order: u64,
+}
+
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    pub graph: String,
+    pub clock: ClockMode,
+    pub simulated: Span,
+    pub wall: Duration,
+    pub components: Vec<ComponentReport>,
+}
+
+impl RunReport {
+    pub(crate) fn collect(
+        graph: String,
+        clock: ClockMode,
+        simulated: Span,
+        wall: Duration,
+        partitions: &[Partition],
+    ) -> RunReport {
+        let mut components = Vec::new();
+        for p in partitions {
+            for n in &p.nodes {
+                let feeds = n.feeds.iter().flatten();
+                components.push(ComponentReport {
+                    id: n.id.clone(),
+                    kind: n.kind.clone(),
+                    rate: n.rate,
+                    thread: p.name.clone().unwrap_or_else(|| "main".into()),
+                    steps: n.stats.steps,
+                    step_ns: Percentiles::of(&n.stats.step_ns),
+                    lateness_ns: Percentiles::of(&n.stats.lateness_ns),
+                    overruns: n.stats.overruns,
+                    rejected: n.stats.rejected,
+                    lost: feeds.clone().map(|f| f.reader.lost).sum(),
+                    out_of_order: feeds.map(|f| p.buffers[f.buffer].out_of_order).sum(),
+                });
+            }
+        }
+        RunReport {
+            graph,
+            clock,
+            simulated,
+            wall,
+            components,
+        }
+    }
+
+    /// Simulated time over wall time.
+    pub fn speedup(&self) -> f64 {
+        self.simulated.as_secs_f64() / self.wall.as_secs_f64().max(1e-9)
+    }
+
+    /// The summary table `myoflow run` prints.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "graph `{}`: {:.3} s simulated in {:.3} s wall ({:.1}x real time, {} clock)",
+            self.graph,
+            self.simulated.as_secs_f64(),
+            self.wall.as_secs_f64(),
+            self.speedup(),
+            match self.clock {
+                ClockMode::Sim => "sim",
+                ClockMode::Wall => "wall",
+            }
+        );
+        let wall = self.clock == ClockMode::Wall;
+        let _ = write!(
+            s,
+            "{:<22} {:<26} {:>8} {:>9} {:>10} {:>10} {:>10}",
+            "component", "kind", "rate", "steps", "step mean", "step p99", "step max"
+        );
+        if wall {
+            let _ = write!(
+                s,
+                " {:>10} {:>10} {:>10} {:>8}",
+                "late p50", "late p99", "late max", "overruns"
+            );
+        }
+        let _ = writeln!(s, " {:>8}", "dropped");
+        for c in &self.components {
+            let _ = write!(
+                s,
+                "{:<22} {:<26} {:>8} {:>9} {:>10} {:>10} {:>10}",
+                c.id,
+                c.kind,
+                c.rate.to_string(),
+                c.steps,
+                us(c.step_ns.mean as u64),
+                us(c.step_ns.p99),
+                us(c.step_ns.max)
+            );
+            if wall {
+                let l = c.lateness_ns;
+                let _ = write!(
+                    s,
+                    " {:>10} {:>10} {:>10} {:>8}",
+                    us(l.p50),
+                    us(l.p99),
+                    us(l.max),
+                    c.overruns
+                );
+            }
+            let _ = writeln!(s, " {:>8}", c.rejected + c.lost + c.out_of_order);
+        }
+        s
+    }
+}
+
+fn us(ns: u64) -> String {
+    format!("{:.2} us", ns as f64 / 1000.0)
+}

@@ -1,0 +1,65 @@
+//! Per-component run statistics, recorded without allocating.
+
+use hdrhistogram::Histogram;
+
+/// Up to one minute in nanoseconds, 3 significant digits.
+fn histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid histogram bounds")
+}
+
+#[derive(Clone, Debug)]
+pub struct NodeStats {
+    pub steps: u64,
+    pub step_ns: Histogram<u64>,
+    pub step_total_ns: u64,
+    /// Wall clock only: how late each step started after its scheduled instant.
+    pub lateness_ns: Histogram<u64>,
+    /// Wall clock only: steps that finished after the component's next tick was due.
+    pub overruns: u64,
+    /// Output samples refused because a value was NaN/infinite (or a bool port held neither 0 nor 1).
+    pub rejected: u64,
+}
+
+impl Default for NodeStats {
+    fn default() -> Self {
+        NodeStats {
+            steps: 0,
+            step_ns: histogram(),
+            step_total_ns: 0,
+            lateness_ns: histogram(),
+            overruns: 0,
+            rejected: 0,
+        }
+    }
+}
+
+impl NodeStats {
+    pub(crate) fn record_step(&mut self, ns: u64) {
+        self.steps += 1;
+        self.step_total_ns += ns;
+        self.step_ns.saturating_record(ns.max(1));
+    }
+}
+
+/// A summary of one histogram, in nanoseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Percentiles {
+    pub p50: u64,
+    pub p99: u64,
+    pub max: u64,
+    pub mean: f64,
+}
+
+impl Percentiles {
+    pub fn of(h: &Histogram<u64>) -> Percentiles {
+        if h.is_empty() {
+            return Percentiles::default();
+        }
+        Percentiles {
+            p50: h.value_at_quantile(0.5),
+            p99: h.value_at_quantile(0.99),
+            max: h.max(),
+            mean: h.mean(),
+        }
+    }
+}

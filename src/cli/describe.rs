@@ -1,0 +1,109 @@
+use myoflow_engine::KindEntry;
+use serde_json::Value;
+
+pub fn describe(kind: &str) -> anyhow::Result<()> {
+    let registry = super::registry();
+    let Some(entry) = registry.get(kind) else {
+        let similar = registry.similar(kind);
+        let hint = if similar.is_empty() {
+            String::new()
+        } else {
+            format!(" (did you mean {}?)", similar.join(", "))
+        };
+        anyhow::bail!("unknown kind `{kind}`{hint}; `myoflow list` shows the kinds available");
+    };
+    print!("{}", describe_entry(entry));
+    Ok(())
+}
+
+/// The text `myoflow describe` prints for one kind.
+pub fn describe_entry(entry: &KindEntry) -> String {
+    let mut s = format!(
+        "{}  ({})\n  {}\n\nparams:\n",
+        entry.kind, entry.origin, entry.doc
+    );
+    let schema = &entry.params_schema;
+    let props = schema.get("properties").and_then(Value::as_object);
+    let required: Vec<&str> = schema
+        .get("required")
+        .and_then(Value::as_array)
+        .map(|a| a.iter().filter_map(Value::as_str).collect())
+        .unwrap_or_default();
+    match props {
+        Some(props) if !props.is_empty() => {
+            for (name, p) in props {
+                let ty = type_of(p, schema);
+                let default = match p.get("default") {
+                    Some(d) => format!("default {d}"),
+                    None if required.contains(&name.as_str()) => "required".into(),
+                    None => "optional".into(),
+                };
+                let doc = p
+                    .get("description")
+                    .and_then(Value::as_str)
+                    .unwrap_or("")
+                    .replace('\n', " ");
+                s += &format!("  {name:<18} {ty:<16} {default:<22} {doc}\n");
+            }
+        }
+        _ => s += "  (none)\n",
+    }
+    match entry.default_ports() {
+        Some(ports) => {
+            s += "\nports (with default params):\n";
+            for i in &ports.inputs {
+                let opt = if i.required { "" } else { ", optional" };
+                let mode = if i.mode == myoflow_engine::InputMode::Window {
+                    ", window"
+                } else {
+                    ""
+                };
+                s += &format!(
+                    "  in   {:<14} {:<10} {}{}{}\n",
+                    i.name,
+                    i.ty.to_string(),
+                    i.doc,
+                    opt,
+                    mode
+                );
+            }
+            for o in &ports.outputs {
+                s += &format!("  out  {:<14} {:<10} {}\n", o.name, o.ty.to_string(), o.doc);
+            }
+        }
+        None => s += "\nports: depend on the required params\n",
+    }
+    s
+}
+
+/// A short type name from a JSON schema property.
+fn type_of(p: &Value, root: &Value) -> String {
+    if let Some(r) = p.get("$ref").and_then(Value::as_str) {
+        let name = r.rsplit('/').next().unwrap_or(r);
+        if let Some(def) = root.get("$defs").and_then(|d| d.get(name)) {
+            if let Some(e) = def.get("enum").and_then(Value::as_array) {
+                return e
+                    .iter()
+                    .filter_map(Value::as_str)
+                    .collect::<Vec<_>>()
+                    .join("|");
+            }
+            if def.get("anyOf").is_some() {
+                return name.to_string();
+            }
+        }
+        return name.to_string();
+    }
+    match p.get("type") {
+        Some(Value::String(t)) => t.clone(),
+        Some(Value::Array(ts)) => ts
+            .iter()
+            .filter_map(Value::as_str)
+            .collect::<Vec<_>>()
+            .join("|"),
+        _ => p
+            .get("enum")
+            .map(|_| "enum".into())
+            .unwrap_or_else(|| "value".into()),
+    }
+}

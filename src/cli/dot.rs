@@ -1,0 +1,48 @@
+use std::path::Path;
+
+use myoflow_engine::{Graph, Plan};
+
+/// The graph as Graphviz DOT: nodes labelled with kind and rate, edges with the resampler.
+pub fn to_dot(graph: &Graph, plan: &Plan) -> String {
+    let mut s = format!(
+        "digraph \"{}\" {{\n  rankdir=LR;\n  node [shape=record, fontname=\"Helvetica\"];\n",
+        graph.name
+    );
+    for c in &graph.components {
+        s += &format!(
+            "  \"{}\" [label=\"{{{}|{}|{}}}\"];\n",
+            c.id, c.id, c.kind, c.rate
+        );
+    }
+    for pl in &plan.links {
+        let l = &graph.links[pl.link];
+        let (p, c) = (
+            &graph.components[l.from.component],
+            &graph.components[l.to.component],
+        );
+        let mut label = format!(
+            "{} → {}\\n{}{}",
+            p.ports.outputs[l.from.port].name,
+            c.ports.inputs[l.to.port].name,
+            pl.policy,
+            if pl.defaulted { " (default)" } else { "" }
+        );
+        if let Some(a) = l.max_age {
+            label += &format!("\\nmax_age {a}");
+        }
+        let style = if l.feedback { ", style=dashed" } else { "" };
+        s += &format!(
+            "  \"{}\" -> \"{}\" [label=\"{}\"{}];\n",
+            p.id, c.id, label, style
+        );
+    }
+    s + "}\n"
+}
+
+pub fn print(path: &Path) -> anyhow::Result<()> {
+    let registry = super::registry();
+    let graph = super::load(path, &registry)?;
+    let plan = Plan::from_graph(&graph)?;
+    print!("{}", to_dot(&graph, &plan));
+    Ok(())
+}
