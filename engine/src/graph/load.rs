@@ -10,7 +10,7 @@ use toml::Spanned;
 use crate::graph::error::{GraphError, GraphErrors};
 use crate::graph::model::{ComponentDecl, Graph, Link, PortRef};
 use crate::graph::order::topological;
-use crate::graph::raw::{RawComponent, RawGraph, RawInput};
+use crate::graph::raw::{RawComponent, RawGraph, RawInput, RawInputValue};
 use crate::graph::source::{Location, SourceFile};
 use crate::plan::Resample;
 use crate::port::Ports;
@@ -69,7 +69,7 @@ struct Loader<'a> {
 /// A component that passed its own checks, with its inputs still to resolve.
 struct Pending {
     decl: ComponentDecl,
-    inputs: Vec<(Spanned<String>, Spanned<toml::Value>)>,
+    inputs: Vec<(Spanned<String>, Spanned<RawInputValue>)>,
 }
 
 impl Loader<'_> {
@@ -103,8 +103,11 @@ impl Loader<'_> {
         for (ci, p) in pending.into_iter().enumerate() {
             let mut connected = vec![false; p.decl.ports.inputs.len()];
             for (port, value) in p.inputs {
+                // An input whose link is wrong is reported for that, not also as unconnected.
+                if let Some(i) = p.decl.ports.input_index(port.get_ref()) {
+                    connected[i] = true;
+                }
                 if let Some(link) = self.link(ci, &decls, &index, &port, value) {
-                    connected[link.to.port] = true;
                     links.push(link);
                 }
             }
@@ -264,7 +267,7 @@ impl Loader<'_> {
         decls: &[ComponentDecl],
         index: &HashMap<String, usize>,
         port: &Spanned<String>,
-        value: Spanned<toml::Value>,
+        value: Spanned<RawInputValue>,
     ) -> Option<Link> {
         let consumer = &decls[ci];
         let at = self.at(port.span());
@@ -285,37 +288,15 @@ impl Loader<'_> {
         };
         let input_name = format!("{}.{}", consumer.id, port.get_ref());
         let raw: RawInput = match value.into_inner() {
-            toml::Value::String(s) => RawInput {
+            RawInputValue::Short(s) => RawInput {
                 from: Spanned::new(0..0, s),
                 resample: None,
                 max_age: None,
                 feedback: false,
             },
-            toml::Value::Table(t) => match toml::Value::Table(t).try_into::<RawInput>() {
-                Ok(r) => r,
-                Err(e) => {
-                    self.errors.push(GraphError::Structure {
-                        at: value_at,
-                        message: format!(
-                            "input `{input_name}`: {}; write `\"producer.port\"` or `{{ from = \"producer.port\", resample = \"linear\", max_age = \"100 ms\", feedback = false }}`",
-                            e.message().trim()
-                        ),
-                    });
-                    return None;
-                }
-            },
-            other => {
-                self.errors.push(GraphError::Structure {
-                    at: value_at,
-                    message: format!(
-                        "input `{input_name}` is a {}; write `\"producer.port\"` or a table with `from`",
-                        other.type_str()
-                    ),
-                });
-                return None;
-            }
+            RawInputValue::Full(r) => r,
         };
-        // Values of a table given inline lose their own spans; fall back to the input's.
+        // The short form has no span of its own; fall back to the input's.
         let here = |s: Range<usize>| {
             if s.is_empty() {
                 value_at.clone()

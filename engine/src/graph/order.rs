@@ -47,6 +47,11 @@ pub fn topological(graph: &Graph) -> Result<Vec<usize>, Vec<usize>> {
         if let Some(pos) = path.iter().position(|&p| p == prev) {
             // path[pos..] walks the cycle backwards; turn it to the direction data flows.
             let mut cycle: Vec<usize> = path[pos..].iter().rev().copied().collect();
+            // Start at the component written first, so the message is stable.
+            let first = (0..cycle.len())
+                .min_by_key(|&i| cycle[i])
+                .expect("a cycle is not empty");
+            cycle.rotate_left(first);
             cycle.push(cycle[0]);
             return Err(cycle);
         }

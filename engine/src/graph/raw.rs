@@ -33,7 +33,7 @@ pub(crate) struct RawComponent {
     #[serde(default)]
     pub params: BTreeMap<Spanned<String>, toml::Value>,
     #[serde(default)]
-    pub inputs: BTreeMap<Spanned<String>, Spanned<toml::Value>>,
+    pub inputs: BTreeMap<Spanned<String>, Spanned<RawInputValue>>,
     /// Components sharing a group name run on their own scheduler thread.
     #[serde(default)]
     pub group: Option<Spanned<String>>,
@@ -53,4 +53,34 @@ pub(crate) struct RawInput {
     /// Delivers the producer's previous value: the link that breaks an algebraic loop.
     #[serde(default)]
     pub feedback: bool,
+}
+
+/// An input as written: the short form `"producer.port"` or the long table form.
+#[derive(Debug)]
+pub(crate) enum RawInputValue {
+    Short(String),
+    Full(RawInput),
+}
+
+impl<'de> Deserialize<'de> for RawInputValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RawInputValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"producer.port\" or { from = \"producer.port\", resample = \"linear\", max_age = \"100 ms\", feedback = false }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawInputValue, E> {
+                Ok(RawInputValue::Short(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<RawInputValue, A::Error> {
+                RawInput::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(RawInputValue::Full)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
