@@ -215,3 +215,146 @@ fn set(input: &mut InputState, values: &[f64], stamp: Time) {
     input.values.copy_from_slice(values);
     input.stamp = Some(stamp);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::port::{ElemType, InputMode, InputSpec, PortType};
+
+    const MS: u64 = 1_000_000;
+
+    fn input(window: usize) -> InputState {
+        let spec = InputSpec {
+            name: "in".into(),
+            ty: PortType { elem: ElemType::F64, width: 1 },
+            required: true,
+            mode: InputMode::Value,
+            doc: String::new(),
+        };
+        InputState::new(&spec, None, window)
+    }
+
+    /// Reads at each consumer time in `at_ms`, pushing producer samples `(t_ms, value)` as their time comes.
+    fn run(policy: Resample, period_ms: u64, samples: &[(u64, f64)], at_ms: &[f64]) -> Vec<f64> {
+        let mut buf = LinkBuffer::new(1, 16);
+        let mut reader = Reader::new(policy, Span(period_ms * MS));
+        let mut inp = input(16);
+        let mut next = 0;
+        at_ms
+            .iter()
+            .map(|&t| {
+                let now = Time((t * MS as f64) as u64);
+                while next < samples.len() && Time(samples[next].0 * MS) <= now {
+                    buf.push(Time(samples[next].0 * MS), &[samples[next].1]);
+                    next += 1;
+                }
+                reader.read(&buf, now, &mut inp);
+                inp.values[0]
+            })
+            .collect()
+    }
+
+    /// A 250 Hz producer: 0, 10, 20, 30 at 0, 4, 8, 12 ms.
+    const P250: [(u64, f64); 4] = [(0, 0.0), (4, 10.0), (8, 20.0), (12, 30.0)];
+
+    #[test]
+    fn hold_keeps_the_newest_sample_at_or_before_the_tick() {
+        let got = run(Resample::Hold, 4, &P250, &[0.0, 1.0, 3.0, 4.0, 7.0, 8.0, 13.0]);
+        assert_eq!(got, vec![0.0, 0.0, 0.0, 10.0, 10.0, 20.0, 30.0]);
+    }
+
+    #[test]
+    fn linear_interpolates_one_producer_period_late() {
+        // At t the value is the producer signal at t − 4 ms: 10 ms → 6 ms → halfway between 10 and 20.
+        let got = run(Resample::Linear, 4, &P250, &[0.0, 2.0, 4.0, 5.0, 10.0, 11.0, 12.0]);
+        assert_eq!(got, vec![0.0, 0.0, 0.0, 2.5, 15.0, 17.5, 20.0]);
+    }
+
+    #[test]
+    fn linear_holds_instead_of_extrapolating_when_the_producer_falls_silent() {
+        // Last sample at 12 ms; at 20 ms, τ = 16 ms lies past it.
+        let got = run(Resample::Linear, 4, &P250, &[14.0, 20.0]);
+        assert_eq!(got, vec![25.0, 30.0]);
+    }
+
+    #[test]
+    fn mean_averages_the_samples_since_the_last_tick() {
+        // 1 kHz producer, values = t in ms; 400 Hz consumer at 0, 2.5, 5, 7.5 ms.
+        let p: Vec<(u64, f64)> = (0..8).map(|k| (k, k as f64)).collect();
+        let got = run(Resample::Mean, 1, &p, &[0.0, 2.5, 5.0, 7.5]);
+        assert_eq!(got, vec![0.0, 1.5, 4.0, 6.5]);
+    }
+
+    #[test]
+    fn mean_holds_the_previous_mean_when_nothing_arrived() {
+        let got = run(Resample::Mean, 4, &P250, &[0.0, 1.0, 2.0, 4.0]);
+        assert_eq!(got, vec![0.0, 0.0, 0.0, 10.0]);
+    }
+
+    #[test]
+    fn window_delivers_every_sample_since_the_last_tick_with_stamps() {
+        let mut buf = LinkBuffer::new(1, 8);
+        let mut reader = Reader::new(Resample::Window, Span(MS));
+        let mut inp = input(8);
+        for k in 0..3 {
+            buf.push(Time(k * MS), &[k as f64]);
+        }
+        reader.read(&buf, Time(2 * MS), &mut inp);
+        assert_eq!(inp.window_len, 3);
+        assert_eq!(&inp.window_values[..3], &[0.0, 1.0, 2.0]);
+        assert_eq!(&inp.window_times[..3], &[Time(0), Time(MS), Time(2 * MS)]);
+        buf.push(Time(3 * MS), &[3.0]);
+        reader.read(&buf, Time(4 * MS), &mut inp);
+        assert_eq!((inp.window_len, inp.window_values[0], inp.new_samples), (1, 3.0, 1));
+        reader.read(&buf, Time(5 * MS), &mut inp);
+        assert_eq!((inp.window_len, inp.new_samples), (0, 0));
+        assert_eq!(inp.values[0], 3.0, "the value of a window input is its newest sample");
+    }
+
+    #[test]
+    fn latest_takes_a_sample_stamped_after_the_tick_hold_does_not() {
+        let mut buf = LinkBuffer::new(1, 4);
+        buf.push(Time(5 * MS), &[1.0]);
+        buf.push(Time(15 * MS), &[2.0]);
+        let (mut hold, mut latest) = (input(1), input(1));
+        Reader::new(Resample::Hold, Span(MS)).read(&buf, Time(10 * MS), &mut hold);
+        Reader::new(Resample::Latest, Span(MS)).read(&buf, Time(10 * MS), &mut latest);
+        assert_eq!((hold.values[0], latest.values[0]), (1.0, 2.0));
+    }
+
+    #[test]
+    fn out_of_order_and_duplicate_stamps_are_dropped_and_counted() {
+        let mut buf = LinkBuffer::new(1, 4);
+        assert!(buf.push(Time(2), &[1.0]));
+        assert!(!buf.push(Time(2), &[9.0]));
+        assert!(!buf.push(Time(1), &[9.0]));
+        assert_eq!(buf.out_of_order, 2);
+    }
+
+    #[test]
+    fn samples_overwritten_before_a_mean_reads_them_are_counted_as_lost() {
+        let mut buf = LinkBuffer::new(1, 2);
+        let mut reader = Reader::new(Resample::Mean, Span(MS));
+        let mut inp = input(1);
+        for k in 0..5 {
+            buf.push(Time(k * MS), &[k as f64]);
+        }
+        reader.read(&buf, Time(5 * MS), &mut inp);
+        assert_eq!(reader.lost, 3);
+        assert_eq!(inp.values[0], 3.5);
+    }
+
+    #[test]
+    fn stamps_and_new_sample_counts_follow_the_producer() {
+        let mut buf = LinkBuffer::new(1, 8);
+        let mut reader = Reader::new(Resample::Hold, Span(4 * MS));
+        let mut inp = input(1);
+        reader.read(&buf, Time(0), &mut inp);
+        assert_eq!((inp.stamp, inp.new_samples), (None, 0));
+        buf.push(Time(0), &[1.0]);
+        reader.read(&buf, Time(MS), &mut inp);
+        assert_eq!((inp.stamp, inp.new_samples), (Some(Time(0)), 1));
+        reader.read(&buf, Time(2 * MS), &mut inp);
+        assert_eq!((inp.stamp, inp.new_samples), (Some(Time(0)), 0));
+    }
+}

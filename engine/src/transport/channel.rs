@@ -39,6 +39,9 @@ pub struct ChannelIn {
     /// Every sample stamped before this has been received.
     watermark: Time,
     closed: bool,
+    /// A sample received ahead of the consumer's time in simulated time, kept until its tick comes so it
+    /// does not push older samples out of the ring.
+    ahead: Option<Msg>,
 }
 
 /// A bounded channel of `capacity` messages; `abort` unblocks a full sender when the run stops.
@@ -50,6 +53,7 @@ pub fn channel_pair(capacity: usize, abort: std::sync::Arc<AtomicBool>) -> (Chan
             rx,
             watermark: Time::ZERO,
             closed: false,
+            ahead: None,
         },
     )
 }
@@ -97,18 +101,34 @@ impl Outbound for ChannelOut {
 }
 
 impl ChannelIn {
-    fn accept(&mut self, msg: Msg, buf: &mut LinkBuffer) {
+    fn stamp(msg: &Msg) -> Option<Time> {
+        match msg {
+            Msg::Sample { t, .. } | Msg::Wide { t, .. } => Some(*t),
+            Msg::Watermark(_) => None,
+        }
+    }
+
+    /// Takes `msg` into `buf`, unless (in simulated time) it is stamped at or after `until`: then it is
+    /// kept back for a later tick. Returns false when it was kept back.
+    fn accept(&mut self, msg: Msg, buf: &mut LinkBuffer, until: Time, wait: bool) -> bool {
+        if let Some(t) = Self::stamp(&msg) {
+            self.watermark = self.watermark.max(t);
+            if wait && t >= until {
+                self.ahead = Some(msg);
+                return false;
+            }
+            self.watermark = self.watermark.max(Time(t.0 + 1));
+        }
         match msg {
             Msg::Sample { t, len, inline } => {
                 buf.push(t, &inline[..len as usize]);
-                self.watermark = self.watermark.max(Time(t.0 + 1));
             }
             Msg::Wide { t, values } => {
                 buf.push(t, &values);
-                self.watermark = self.watermark.max(Time(t.0 + 1));
             }
             Msg::Watermark(t) => self.watermark = self.watermark.max(t),
         }
+        true
     }
 }
 
@@ -120,12 +140,23 @@ impl Inbound for ChannelIn {
         wait: bool,
         abort: &AtomicBool,
     ) -> Result<(), TransportError> {
+        if let Some(msg) = self.ahead.take() {
+            if !self.accept(msg, buf, until, wait) {
+                return Ok(());
+            }
+        }
         while let Ok(msg) = self.rx.try_recv() {
-            self.accept(msg, buf);
+            if !self.accept(msg, buf, until, wait) {
+                return Ok(());
+            }
         }
         while wait && !self.closed && self.watermark < until {
             match self.rx.recv_timeout(POLL) {
-                Ok(msg) => self.accept(msg, buf),
+                Ok(msg) => {
+                    if !self.accept(msg, buf, until, wait) {
+                        return Ok(());
+                    }
+                }
                 Err(RecvTimeoutError::Timeout) => {
                     if abort.load(Ordering::Relaxed) {
                         return Err(TransportError::Aborted);
