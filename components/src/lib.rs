@@ -1,6 +1,8 @@
 //! myoflow's built-in components, one folder per kind group (the part before the dot in a graph's
 //! `kind = "filter.butterworth"`), one component per file.
 
+pub mod dsp;
+pub mod filter;
 pub mod math;
 
 use myoflow_engine::{Registry, RegistryError};
@@ -8,6 +10,7 @@ use myoflow_engine::{Registry, RegistryError};
 /// Registers every built-in kind.
 pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<math::gain::Gain>()?;
+    reg.register::<filter::butterworth::Butterworth>()?;
     Ok(())
 }
 

@@ -1,0 +1,4 @@
+//! Filters: components that turn a signal into a conditioned signal of the same width
+//! (`filter.butterworth`, `filter.rectifier`, `filter.moving_rms`, `filter.moving_variance`).
+
+pub mod butterworth;
