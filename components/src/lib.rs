@@ -11,6 +11,7 @@ use myoflow_engine::{Registry, RegistryError};
 pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<math::gain::Gain>()?;
     reg.register::<filter::butterworth::Butterworth>()?;
+    reg.register::<filter::rectifier::Rectifier>()?;
     Ok(())
 }
 

@@ -2,3 +2,4 @@
 //! (`filter.butterworth`, `filter.rectifier`, `filter.moving_rms`, `filter.moving_variance`).
 
 pub mod butterworth;
+pub mod rectifier;
