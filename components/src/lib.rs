@@ -12,6 +12,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<math::gain::Gain>()?;
     reg.register::<filter::butterworth::Butterworth>()?;
     reg.register::<filter::rectifier::Rectifier>()?;
+    reg.register::<filter::moving_rms::MovingRms>()?;
     Ok(())
 }
 

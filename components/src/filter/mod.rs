@@ -2,4 +2,5 @@
 //! (`filter.butterworth`, `filter.rectifier`, `filter.moving_rms`, `filter.moving_variance`).
 
 pub mod butterworth;
+pub mod moving_rms;
 pub mod rectifier;

@@ -1,0 +1,187 @@
+//! `filter.moving_rms`: root mean square over the last N input samples, channel by channel.
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::dsp::moving::MovingMeanSquare;
+
+/// The largest window accepted (samples per channel), a bound on what a param can make it allocate.
+pub const MAX_WINDOW_SAMPLES: usize = 1_000_000;
+
+/// Moving RMS: `out[i] = √( (1/n) · Σ_{k = K−n+1..K} in[i]_k² )` over the newest `n = min(K, N)`
+/// samples, `N = window_samples`, `K` the samples received so far — the usual EMG amplitude estimate.
+///
+/// Ports: `in` (f64 × `channels`, any unit; a window input, so it receives *every* sample its producer
+/// published, whatever the two rates), `out` (f64 × `channels`, the unit of `in`).
+///
+/// Choices:
+/// - N counts producer samples, not ticks of this component: the RMS of a 2 kHz EMG over 200 samples
+///   is a 100 ms window whether this component runs at 2 kHz or at a 100 Hz control rate.
+/// - Before N samples have arrived the RMS is over the samples so far (the first output is `|x₀|`).
+/// - Until the first sample arrives `out` publishes nothing; on a tick with no new sample it publishes
+///   the unchanged RMS of the current window.
+/// - The sum of squares is updated per sample and recomputed from the ring buffer once every N samples,
+///   so rounding errors do not accumulate over long runs ([`crate::dsp::moving`]).
+pub struct MovingRms {
+    windows: Vec<MovingMeanSquare>,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MovingRmsParams {
+    /// Window length N in input samples (1 to 1 000 000).
+    pub window_samples: usize,
+    /// Number of channels, each with its own window.
+    #[serde(default = "one")]
+    pub channels: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// Checks the two params every moving-window filter has.
+pub(crate) fn check_window(window_samples: usize, channels: usize) -> Result<(), BuildError> {
+    if channels == 0 {
+        return Err(BuildError::param("channels", "must be at least 1"));
+    }
+    if window_samples == 0 || window_samples > MAX_WINDOW_SAMPLES {
+        return Err(BuildError::param(
+            "window_samples",
+            format!("must be between 1 and {MAX_WINDOW_SAMPLES}, not {window_samples}"),
+        ));
+    }
+    Ok(())
+}
+
+impl ComponentKind for MovingRms {
+    type Params = MovingRmsParams;
+    const KIND: &'static str = "filter.moving_rms";
+    const DOC: &'static str = "Root mean square of each channel over its last N input samples.";
+
+    fn ports(p: &MovingRmsParams) -> Result<Ports, BuildError> {
+        check_window(p.window_samples, p.channels)?;
+        Ok(Ports::new()
+            .window_input("in", p.channels, "signal, every producer sample")
+            .output(
+                "out",
+                p.channels,
+                "RMS over the last N samples, unit of `in`",
+            ))
+    }
+
+    fn build(p: MovingRmsParams, _env: &BuildEnv) -> Result<Self, BuildError> {
+        check_window(p.window_samples, p.channels)?;
+        Ok(MovingRms {
+            windows: (0..p.channels)
+                .map(|_| MovingMeanSquare::new(p.window_samples))
+                .collect(),
+        })
+    }
+}
+
+impl Component for MovingRms {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        for (_, sample) in ctx.window(0).iter() {
+            for (w, &x) in self.windows.iter_mut().zip(sample) {
+                w.push(x);
+            }
+        }
+        if self.windows[0].is_empty() {
+            ctx.skip_output(0);
+            return Ok(());
+        }
+        for (ch, w) in self.windows.iter().enumerate() {
+            ctx.output(0)[ch] = w.rms().unwrap_or(0.0);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use myoflow_engine::{Harness, InputLink, Rate, Time};
+
+    fn rms(h: &Harness) -> Vec<f64> {
+        h.output_channel("out", 0)
+    }
+
+    #[test]
+    fn rms_over_the_samples_so_far_then_over_the_last_n() {
+        let rate = Rate::hz(100);
+        let mut h = Harness::from_toml::<MovingRms>("window_samples = 2", rate).unwrap();
+        h.feed_series("in", rate, &[3.0, -4.0, 0.0, 2.0]);
+        h.run_ticks(4).unwrap();
+        // {3}, {3, −4}, {−4, 0}, {0, 2}.
+        assert_eq!(
+            rms(&h),
+            vec![3.0, 12.5f64.sqrt(), 8.0f64.sqrt(), 2.0f64.sqrt()]
+        );
+    }
+
+    #[test]
+    fn a_slow_component_sees_every_fast_sample() {
+        // Producer at 1 kHz, RMS at 250 Hz: four new samples per tick, window of 8 samples.
+        let rate = Rate::hz(250);
+        let fast = Rate::hz(1000);
+        let mut h = Harness::from_toml::<MovingRms>("window_samples = 8", rate).unwrap();
+        h.link(
+            "in",
+            InputLink {
+                producer_rate: fast,
+                policy: None,
+                max_age: None,
+            },
+        );
+        let xs = [
+            1.0, -1.0, 1.0, -1.0, 3.0, -3.0, 3.0, -3.0, 0.0, 0.0, 0.0, 0.0,
+        ];
+        h.feed_series("in", fast, &xs);
+        h.run_ticks(3).unwrap();
+        // Tick 0 at t = 0 sees sample 0; tick 1 (4 ms) samples 1–4; tick 2 (8 ms) samples 5–8.
+        assert_eq!(
+            rms(&h),
+            vec![
+                1.0,
+                (13.0f64 / 5.0).sqrt(), // {1, −1, 1, −1, 3}
+                (39.0f64 / 8.0).sqrt(), // {−1, 1, −1, 3, −3, 3, −3, 0}
+            ]
+        );
+    }
+
+    #[test]
+    fn channels_have_their_own_windows_and_no_sample_means_no_output() {
+        let rate = Rate::hz(100);
+        let mut h =
+            Harness::from_toml::<MovingRms>("window_samples = 3\nchannels = 2", rate).unwrap();
+        h.feed("in", rate.tick_time(1), &[1.0, -2.0]);
+        h.feed("in", rate.tick_time(2), &[1.0, 2.0]);
+        h.run_ticks(4).unwrap();
+        let out = h.output("out");
+        assert_eq!(out.len(), 3, "tick 0 has no sample yet");
+        assert_eq!(out[0], (rate.tick_time(1), vec![1.0, 2.0]));
+        assert_eq!(out[1], (rate.tick_time(2), vec![1.0, 2.0]));
+        // Tick 3 brings no new sample: the window is unchanged.
+        assert_eq!(out[2], (rate.tick_time(3), vec![1.0, 2.0]));
+        assert_eq!(h.output("out")[0].0, Time(10_000_000));
+    }
+
+    #[test]
+    fn window_and_channels_are_checked() {
+        let zero = Harness::from_toml::<MovingRms>("window_samples = 0", Rate::hz(100));
+        assert_eq!(
+            zero.err().unwrap().to_string(),
+            "param `window_samples` must be between 1 and 1000000, not 0"
+        );
+        let missing = Harness::from_toml::<MovingRms>("", Rate::hz(100));
+        assert!(missing
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("missing field `window_samples`"));
+    }
+}
