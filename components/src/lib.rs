@@ -13,6 +13,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::butterworth::Butterworth>()?;
     reg.register::<filter::rectifier::Rectifier>()?;
     reg.register::<filter::moving_rms::MovingRms>()?;
+    reg.register::<filter::moving_variance::MovingVariance>()?;
     Ok(())
 }
 

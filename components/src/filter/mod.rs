@@ -3,4 +3,5 @@
 
 pub mod butterworth;
 pub mod moving_rms;
+pub mod moving_variance;
 pub mod rectifier;
