@@ -3,6 +3,7 @@
 
 pub mod dsp;
 pub mod filter;
+pub mod kinematics;
 pub mod math;
 
 use myoflow_engine::{Registry, RegistryError};
