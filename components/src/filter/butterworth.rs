@@ -133,7 +133,7 @@ impl Component for Butterworth {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dsp::butterworth_scipy::{self as scipy, CASES};
+    use crate::dsp::butterworth_scipy::{self as scipy, CASES, ODD_ORDER_CASES};
     use myoflow_engine::{Harness, Rate, Span, Time};
 
     fn harness(params: &str, rate: Rate) -> Harness {
@@ -156,7 +156,7 @@ mod tests {
 
     #[test]
     fn matches_scipy_sosfilt_on_every_reference_case() {
-        for case in &CASES {
+        for case in CASES.iter().chain(&ODD_ORDER_CASES) {
             let fs = case.fs_hz;
             let step = run_case(case, scipy::step);
             let impulse = run_case(case, scipy::impulse);
