@@ -7,12 +7,13 @@
 //!    [`transport`] carries links between threads (and processes).
 //!
 //! Components implement [`Component`] and [`ComponentKind`] and are found through the [`Registry`];
-//! [`Harness`] unit-tests one in isolation.
+//! [`Harness`] unit-tests one in isolation; [`plugin`] loads more kinds from libraries at run time.
 
 pub mod component;
 pub mod graph;
 pub mod harness;
 pub mod plan;
+pub mod plugin;
 pub mod port;
 pub mod registry;
 pub mod runtime;
@@ -26,6 +27,7 @@ pub use component::{
 pub use graph::{load_file, load_str, Graph, GraphError, GraphErrors};
 pub use harness::{Harness, InputLink};
 pub use plan::{Plan, Resample};
+pub use plugin::{load_plugin, LoadedPlugin, PluginError, PluginRef, PluginSearch};
 pub use port::{ElemType, InputMode, InputSpec, OutputSpec, PortType, Ports};
 pub use registry::{KindEntry, ParamError, Registry, RegistryError};
 pub use runtime::{ClockMode, RunError, RunOptions, RunReport, Runtime};

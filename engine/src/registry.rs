@@ -163,12 +163,21 @@ impl Registry {
     /// Registers kind `K`.
     pub fn register<K: ComponentKind>(&mut self) -> Result<(), RegistryError> {
         let schema = schemars::schema_for!(K::Params);
+        let (ports, build): (PortsFn, BuildFn) = if crate::plugin::inside_plugin() {
+            // This copy of the engine lives in a plugin library: contain the kind's panics here.
+            (
+                crate::plugin::guarded_ports::<K>,
+                crate::plugin::guarded_build::<K>,
+            )
+        } else {
+            (ports_of::<K>, build_of::<K>)
+        };
         let entry = KindEntry {
             kind: K::KIND.to_string(),
             doc: K::DOC.to_string(),
             params_schema: serde_json::to_value(&schema).unwrap_or_default(),
-            ports: ports_of::<K>,
-            build: build_of::<K>,
+            ports,
+            build,
             keep_alive: self.keep_alive.clone(),
             origin: self.origin.clone().unwrap_or_else(|| "built-in".into()),
         };

@@ -137,6 +137,12 @@ pub enum GraphError {
     },
     #[error("{at}: algebraic loop {}: mark one of its links `feedback = true` so it delivers the previous value", .cycle.join(" → "))]
     AlgebraicLoop { at: Location, cycle: Vec<String> },
+    #[error("{at}: {source}")]
+    Plugin {
+        at: Location,
+        #[source]
+        source: crate::plugin::PluginError,
+    },
     #[error("{at}: component `{component}` ({kind}) could not be built: {message}")]
     Build {
         at: Location,

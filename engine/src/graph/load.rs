@@ -29,7 +29,18 @@ pub fn load_file(path: &Path, registry: &Registry) -> Result<Graph, GraphErrors>
 /// Validates graph `text`; `path` is used in messages and to resolve relative paths in params.
 pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Graph, GraphErrors> {
     let source = SourceFile::new(path, text);
-    let raw: RawGraph = toml::from_str(text).map_err(|e| {
+    let raw = parse(&source)?;
+    Loader {
+        source,
+        registry,
+        errors: Vec::new(),
+    }
+    .load(raw)
+}
+
+/// The graph as written, before any checking.
+pub(crate) fn parse(source: &Arc<SourceFile>) -> Result<RawGraph, GraphError> {
+    toml::from_str(&source.text).map_err(|e| {
         let at = source.location(e.span().unwrap_or(0..0));
         let message = e.message().trim().to_string();
         // toml reports both syntax and shape errors; shape ones come from serde and name fields.
@@ -41,13 +52,7 @@ pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Graph, G
         } else {
             GraphError::Syntax { at, message }
         }
-    })?;
-    Loader {
-        source,
-        registry,
-        errors: Vec::new(),
-    }
-    .load(raw)
+    })
 }
 
 fn structure_hint(message: &str) -> String {

@@ -11,6 +11,9 @@ pub(crate) struct RawGraph {
     pub graph: Spanned<RawHeader>,
     #[serde(default)]
     pub components: BTreeMap<Spanned<String>, Spanned<RawComponent>>,
+    /// Plugin libraries whose kinds the components use (`[plugins]`); see `graph::plugins`.
+    #[serde(default)]
+    pub plugins: Option<RawPlugins>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -83,4 +86,17 @@ impl<'de> Deserialize<'de> for RawInputValue {
         }
         d.deserialize_any(V)
     }
+}
+
+/// The `[plugins]` table: libraries to load before the components are checked.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPlugins {
+    /// Library names (`"notch"` → `libnotch.so`), found through `MYOFLOW_PLUGIN_PATH` and the
+    /// workspace's `target/{release,debug}`.
+    #[serde(default)]
+    pub names: Vec<Spanned<String>>,
+    /// Library files, relative to the graph file.
+    #[serde(default)]
+    pub paths: Vec<Spanned<String>>,
 }

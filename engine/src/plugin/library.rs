@@ -1,0 +1,411 @@
+//! Opening a plugin library, checking its declaration and registering its kinds.
+
+use std::any::Any;
+use std::ffi::{c_char, CStr};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Weak};
+
+use super::declaration::{
+    HostHooks, PluginDeclaration, ABI_VERSION, DECLARATION_SYMBOL, ENGINE_SOURCE_HASH,
+    ENGINE_VERSION, LAYOUT_FINGERPRINT, RUSTC_VERSION,
+};
+use super::error::PluginError;
+use super::guard::raise_in_host;
+use crate::registry::{Registry, RegistryError};
+
+/// A loaded plugin library and what its declaration says. Registry entries and components made from
+/// the plugin hold it in an `Arc`; the library is unloaded when the last one is dropped.
+#[derive(Debug)]
+pub struct PluginLibrary {
+    pub path: PathBuf,
+    pub package: String,
+    pub engine_version: String,
+    pub rustc_version: String,
+    // Dropped last: unloads the code.
+    _library: libloading::Library,
+}
+
+/// One plugin a graph or command line loaded: its library and the kinds it registered.
+#[derive(Clone, Debug)]
+pub struct LoadedPlugin {
+    library: Arc<PluginLibrary>,
+    pub kinds: Vec<String>,
+}
+
+impl LoadedPlugin {
+    pub fn library(&self) -> &PluginLibrary {
+        &self.library
+    }
+    pub fn path(&self) -> &Path {
+        &self.library.path
+    }
+    /// A handle that tells whether the library is still loaded, without keeping it loaded.
+    pub fn handle(&self) -> PluginHandle {
+        PluginHandle(Arc::downgrade(&self.library))
+    }
+}
+
+/// Watches a plugin library without keeping it loaded.
+#[derive(Clone, Debug)]
+pub struct PluginHandle(Weak<PluginLibrary>);
+
+impl PluginHandle {
+    /// True while a registry entry, a component or a [`LoadedPlugin`] from the library exists.
+    pub fn is_loaded(&self) -> bool {
+        self.0.strong_count() > 0
+    }
+}
+
+/// The origin registry entries from the library at `path` carry (and clash messages name).
+fn origin_of(path: &Path) -> String {
+    format!("plugin {}", path.display())
+}
+
+/// Loads the plugin library at `path` and registers its kinds in `registry`.
+///
+/// Loading a library whose kinds are already in `registry` (the same file twice) returns it again. A
+/// kind that clashes with one already registered is refused before any of the plugin's kinds is added.
+pub fn load_plugin(path: &Path, registry: &mut Registry) -> Result<LoadedPlugin, PluginError> {
+    let path = std::fs::canonicalize(path).map_err(|source| match source.kind() {
+        std::io::ErrorKind::NotFound => PluginError::Missing {
+            path: path.to_path_buf(),
+        },
+        _ => PluginError::Unreadable {
+            path: path.to_path_buf(),
+            source,
+        },
+    })?;
+    let origin = origin_of(&path);
+    if let Some(loaded) = already_loaded(registry, &origin) {
+        return Ok(loaded);
+    }
+    check_file_kind(&path)?;
+
+    // SAFETY: loading a library runs its initialisers. That is the point of a plugin: the user named
+    // this file as one. Everything after is checked against the declaration before any call into it.
+    let library =
+        unsafe { libloading::Library::new(&path) }.map_err(|e| PluginError::CannotOpen {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+    let no_declaration = || PluginError::NoDeclaration {
+        path: path.clone(),
+        symbol: DECLARATION_SYMBOL,
+    };
+    // SAFETY: the symbol is declared by `export_plugin!` with exactly this signature.
+    let declaration = unsafe {
+        let symbol = format!("{DECLARATION_SYMBOL}\0");
+        let get = library
+            .get::<extern "C" fn() -> *const PluginDeclaration>(symbol.as_bytes())
+            .map_err(|_| no_declaration())?;
+        get().as_ref().ok_or_else(no_declaration)?
+    };
+    // SAFETY: the header fields keep their place in every ABI version and point to NUL-terminated
+    // literals (see `PluginDeclaration`).
+    let header = unsafe { Header::read(declaration) };
+    let register = {
+        check_compatible(&header, &|what, plugin: &str, host: &str| {
+            PluginError::Incompatible {
+                path: path.clone(),
+                what,
+                plugin: plugin.to_string(),
+                host: host.to_string(),
+                rebuild: rebuild_command(&header.package, &path),
+            }
+        })?;
+        // The ABI versions match, so the rest of the declaration has the layout this engine knows.
+        // SAFETY: as for the header.
+        let source_hash = unsafe { text(declaration.engine_source_hash) };
+        let mismatch = |what, plugin: String, host: String| PluginError::Incompatible {
+            path: path.clone(),
+            what,
+            plugin,
+            host,
+            rebuild: rebuild_command(&header.package, &path),
+        };
+        if source_hash != ENGINE_SOURCE_HASH {
+            return Err(mismatch(
+                "myoflow-engine sources (hash)",
+                source_hash,
+                ENGINE_SOURCE_HASH.into(),
+            ));
+        }
+        if declaration.layout_fingerprint != LAYOUT_FINGERPRINT {
+            return Err(mismatch(
+                "engine type layouts (dependency features differ)",
+                format!("{:016x}", declaration.layout_fingerprint),
+                format!("{LAYOUT_FINGERPRINT:016x}"),
+            ));
+        }
+        declaration.register
+    };
+
+    let keep = Arc::new(PluginLibrary {
+        path: path.clone(),
+        package: header.package,
+        engine_version: header.engine_version,
+        rustc_version: header.rustc_version,
+        _library: library,
+    });
+    let keep_alive: Arc<dyn Any + Send + Sync> = keep.clone();
+    // The plugin registers into a scratch registry first, so a clash leaves `registry` untouched.
+    let mut scratch = Registry::new();
+    let hooks = HostHooks {
+        raise_panic: raise_in_host,
+    };
+    scratch
+        .with_origin(&origin, Some(keep_alive), |r| register(r, &hooks))
+        .map_err(|e| match e {
+            super::RegisterError::Registry(source) => PluginError::Register {
+                path: path.clone(),
+                source,
+            },
+            super::RegisterError::Panicked(message) => PluginError::RegisterPanicked {
+                path: path.clone(),
+                message,
+            },
+        })?;
+    for entry in scratch.kinds() {
+        if let Some(existing) = registry.get(&entry.kind) {
+            return Err(PluginError::Register {
+                path: path.clone(),
+                source: RegistryError::Duplicate {
+                    kind: entry.kind.clone(),
+                    existing_origin: existing.origin.clone(),
+                    new_origin: entry.origin.clone(),
+                },
+            });
+        }
+    }
+    let mut kinds = Vec::new();
+    for entry in scratch.kinds() {
+        kinds.push(entry.kind.clone());
+        registry
+            .insert(entry.clone())
+            .map_err(|source| PluginError::Register {
+                path: path.clone(),
+                source,
+            })?;
+    }
+    tracing::info!(plugin = %path.display(), kinds = ?kinds, "loaded plugin");
+    Ok(LoadedPlugin {
+        library: keep,
+        kinds,
+    })
+}
+
+/// The plugin whose entries carry `origin`, if `registry` has any.
+fn already_loaded(registry: &Registry, origin: &str) -> Option<LoadedPlugin> {
+    let mut kinds = Vec::new();
+    let mut library = None;
+    for entry in registry.kinds().filter(|e| e.origin == origin) {
+        kinds.push(entry.kind.clone());
+        if library.is_none() {
+            library = entry
+                .keep_alive
+                .clone()
+                .and_then(|k| k.downcast::<PluginLibrary>().ok());
+        }
+    }
+    library.map(|library| LoadedPlugin { library, kinds })
+}
+
+/// Refuses files that are not ELF, Mach-O or PE before handing them to the dynamic loader.
+fn check_file_kind(path: &Path) -> Result<(), PluginError> {
+    if path.is_dir() {
+        return Err(PluginError::NotALibrary {
+            path: path.to_path_buf(),
+            reason: "it is a directory".into(),
+        });
+    }
+    let mut magic = [0u8; 4];
+    let read = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut magic))
+        .map_err(|source| PluginError::Unreadable {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    const MAGICS: [[u8; 4]; 6] = [
+        *b"\x7fELF",
+        [0xfe, 0xed, 0xfa, 0xce],
+        [0xfe, 0xed, 0xfa, 0xcf],
+        [0xce, 0xfa, 0xed, 0xfe],
+        [0xcf, 0xfa, 0xed, 0xfe],
+        [0xca, 0xfe, 0xba, 0xbe],
+    ];
+    if read == 4 && (MAGICS.contains(&magic) || magic.starts_with(b"MZ")) {
+        Ok(())
+    } else {
+        Err(PluginError::NotALibrary {
+            path: path.to_path_buf(),
+            reason: if read < 4 {
+                format!("it is only {read} bytes long")
+            } else {
+                "it is not an ELF, Mach-O or PE file".into()
+            },
+        })
+    }
+}
+
+/// The header of a declaration, as text.
+struct Header {
+    abi_version: u32,
+    package: String,
+    engine_version: String,
+    rustc_version: String,
+}
+
+impl Header {
+    /// SAFETY: `d` must be a declaration whose header pointers are valid NUL-terminated strings.
+    unsafe fn read(d: &PluginDeclaration) -> Header {
+        Header {
+            abi_version: d.abi_version,
+            package: text(d.package),
+            engine_version: text(d.engine_version),
+            rustc_version: text(d.rustc_version),
+        }
+    }
+}
+
+/// SAFETY: `p` is null or points to a NUL-terminated string.
+unsafe fn text(p: *const c_char) -> String {
+    if p.is_null() {
+        return "(none)".into();
+    }
+    CStr::from_ptr(p).to_string_lossy().into_owned()
+}
+
+/// Compares a declaration's header with this engine, in the order a reader would fix them.
+fn check_compatible(
+    header: &Header,
+    mismatch: &dyn Fn(&'static str, &str, &str) -> PluginError,
+) -> Result<(), PluginError> {
+    if header.abi_version != ABI_VERSION {
+        return Err(mismatch(
+            "plugin ABI version",
+            &header.abi_version.to_string(),
+            &ABI_VERSION.to_string(),
+        ));
+    }
+    if header.rustc_version != RUSTC_VERSION {
+        return Err(mismatch("rustc", &header.rustc_version, RUSTC_VERSION));
+    }
+    if header.engine_version != ENGINE_VERSION {
+        return Err(mismatch(
+            "myoflow-engine",
+            &header.engine_version,
+            ENGINE_VERSION,
+        ));
+    }
+    Ok(())
+}
+
+/// The command that rebuilds the plugin at `path` in the profile it sits in.
+fn rebuild_command(package: &str, path: &Path) -> String {
+    let release = path.parent().and_then(Path::file_name) == Some("release".as_ref());
+    format!(
+        "cargo build{} -p {package}",
+        if release { " --release" } else { "" }
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(abi: u32, rustc: &str, engine: &str) -> Header {
+        Header {
+            abi_version: abi,
+            package: "myoflow-plugin-notch".into(),
+            engine_version: engine.into(),
+            rustc_version: rustc.into(),
+        }
+    }
+
+    fn message(h: &Header) -> Option<String> {
+        let path = PathBuf::from("/w/target/release/libnotch.so");
+        check_compatible(h, &|what, plugin: &str, host: &str| {
+            PluginError::Incompatible {
+                path: path.clone(),
+                what,
+                plugin: plugin.into(),
+                host: host.into(),
+                rebuild: rebuild_command(&h.package, &path),
+            }
+        })
+        .err()
+        .map(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_matching_header_is_accepted() {
+        assert_eq!(
+            message(&header(ABI_VERSION, RUSTC_VERSION, ENGINE_VERSION)),
+            None
+        );
+    }
+
+    #[test]
+    fn each_mismatch_names_both_sides_and_the_rebuild_command() {
+        let abi = message(&header(ABI_VERSION + 1, "rustc 0.1", "0.0.1")).unwrap();
+        assert_eq!(
+            abi,
+            format!(
+                "plugin `/w/target/release/libnotch.so` was built with plugin ABI version `{}` but this myoflow was built with `{ABI_VERSION}`; plugins must be built with the same toolchain and engine as the program loading them: rebuild it with `cargo build --release -p myoflow-plugin-notch`",
+                ABI_VERSION + 1
+            )
+        );
+        let rustc = message(&header(ABI_VERSION, "rustc 1.0.0 (old)", ENGINE_VERSION)).unwrap();
+        assert!(
+            rustc.contains(&format!(
+                "built with rustc `rustc 1.0.0 (old)` but this myoflow was built with `{RUSTC_VERSION}`"
+            )),
+            "{rustc}"
+        );
+        let engine = message(&header(ABI_VERSION, RUSTC_VERSION, "0.0.0-old")).unwrap();
+        assert!(
+            engine.contains(&format!(
+                "built with myoflow-engine `0.0.0-old` but this myoflow was built with `{ENGINE_VERSION}`"
+            )),
+            "{engine}"
+        );
+    }
+
+    #[test]
+    fn the_rebuild_command_follows_the_profile_directory() {
+        assert_eq!(
+            rebuild_command("p", Path::new("/w/target/debug/libp.so")),
+            "cargo build -p p"
+        );
+        assert_eq!(
+            rebuild_command("p", Path::new("/w/target/release/libp.so")),
+            "cargo build --release -p p"
+        );
+    }
+
+    #[test]
+    fn the_build_script_captured_a_rustc_version_and_a_source_hash() {
+        assert!(RUSTC_VERSION.starts_with("rustc "), "{RUSTC_VERSION}");
+        assert_eq!(ENGINE_SOURCE_HASH.len(), 16);
+        assert!(ENGINE_SOURCE_HASH.chars().all(|c| c.is_ascii_hexdigit()));
+    }
+
+    #[test]
+    fn files_that_are_not_libraries_are_told_apart_before_the_loader_sees_them() {
+        let dir = std::env::temp_dir().join(format!("myoflow-plugin-kind-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = dir.join("libnotes.so");
+        std::fs::write(&text, "just some notes\n").unwrap();
+        let short = dir.join("libshort.so");
+        std::fs::write(&short, "ab").unwrap();
+        let err = |p: &Path| check_file_kind(p).unwrap_err().to_string();
+        assert!(err(&text).contains("(it is not an ELF, Mach-O or PE file)"));
+        assert!(err(&short).contains("(it is only 2 bytes long)"));
+        assert!(err(&dir).contains("(it is a directory)"));
+        let elf = dir.join("libelf.so");
+        std::fs::write(&elf, b"\x7fELF\x02\x01").unwrap();
+        assert!(check_file_kind(&elf).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
