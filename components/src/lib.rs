@@ -15,6 +15,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::rectifier::Rectifier>()?;
     reg.register::<filter::moving_rms::MovingRms>()?;
     reg.register::<filter::moving_variance::MovingVariance>()?;
+    reg.register::<math::sum::Sum>()?;
     Ok(())
 }
 

@@ -1,3 +1,4 @@
 //! Arithmetic on signals.
 
 pub mod gain;
+pub mod sum;
