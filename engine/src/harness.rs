@@ -221,7 +221,7 @@ impl Harness {
 
     /// Runs exactly `n` more ticks.
     pub fn run_ticks(&mut self, n: u64) -> Result<(), RunError> {
-        let done = self.partition.nodes[0].next_tick;
+        let done = self.partition.nodes[0].clock.tick();
         let end = self.rate.tick_time(done + n - 1) + Span(1);
         self.run_for(end.saturating_since(self.now))
     }

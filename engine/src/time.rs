@@ -156,6 +156,60 @@ impl fmt::Display for Rate {
     }
 }
 
+/// Walks the ticks of one rate in order without dividing: tick `k`'s time is `floor(k · P / num)` with
+/// `P = 1e9 · den`, kept as quotient and remainder and advanced by `P / num` and `P % num` each tick, so
+/// it equals [`Rate::tick_time`] exactly for every `k`.
+#[derive(Clone, Copy, Debug)]
+pub struct TickClock {
+    tick: u64,
+    time_ns: u64,
+    rem: u64,
+    step_q: u64,
+    step_r: u64,
+    num: u64,
+}
+
+impl TickClock {
+    pub fn new(rate: Rate) -> TickClock {
+        let p = 1_000_000_000u128 * rate.den as u128;
+        TickClock {
+            tick: 0,
+            time_ns: 0,
+            rem: 0,
+            step_q: (p / rate.num as u128) as u64,
+            step_r: (p % rate.num as u128) as u64,
+            num: rate.num,
+        }
+    }
+    /// A clock whose current tick is `k` (for a component that joins a running timeline).
+    pub fn at_tick(rate: Rate, k: u64) -> TickClock {
+        let mut c = TickClock::new(rate);
+        let kp = k as u128 * 1_000_000_000u128 * rate.den as u128;
+        c.tick = k;
+        c.time_ns = (kp / rate.num as u128) as u64;
+        c.rem = (kp % rate.num as u128) as u64;
+        c
+    }
+    /// The index of the current tick.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+    /// The time of the current tick.
+    pub fn time(&self) -> Time {
+        Time(self.time_ns)
+    }
+    /// Moves to the next tick.
+    pub fn advance(&mut self) {
+        self.tick += 1;
+        self.time_ns += self.step_q;
+        self.rem += self.step_r;
+        if self.rem >= self.num {
+            self.rem -= self.num;
+            self.time_ns += 1;
+        }
+    }
+}
+
 fn gcd(mut a: u64, mut b: u64) -> u64 {
     while b != 0 {
         (a, b) = (b, a % b);
@@ -304,6 +358,22 @@ mod tests {
         assert_eq!(r.tick_time(3), Time(100_000_000));
         assert_eq!(r.ticks_before(Time(3600 * 1_000_000_000)), one_hour_ticks);
         assert_eq!(r.ticks_before(Time(33_333_334)), 2);
+    }
+
+    #[test]
+    fn the_tick_clock_walks_the_same_grid_as_tick_time() {
+        for rate in [Rate::hz(30), Rate::hz(1000), Rate::hz(400), Rate::new(5, 2).unwrap(), Rate::hz(7)] {
+            let mut c = TickClock::new(rate);
+            for k in 0..100_000 {
+                assert_eq!(c.time(), rate.tick_time(k), "{rate} tick {k}");
+                assert_eq!(c.tick(), k);
+                if k % 9973 == 0 {
+                    let j = TickClock::at_tick(rate, k);
+                    assert_eq!((j.time(), j.rem), (c.time(), c.rem));
+                }
+                c.advance();
+            }
+        }
     }
 
     #[test]

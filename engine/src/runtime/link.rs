@@ -26,7 +26,8 @@ pub struct LinkBuffer {
 
 impl LinkBuffer {
     pub fn new(width: usize, capacity: usize) -> LinkBuffer {
-        let cap = capacity.max(2);
+        // A power of two, so ring positions are a mask rather than a division.
+        let cap = capacity.max(2).next_power_of_two();
         LinkBuffer {
             width,
             cap,
@@ -52,14 +53,14 @@ impl LinkBuffer {
         }
         self.times[self.head] = t;
         self.values[self.head * self.width..(self.head + 1) * self.width].copy_from_slice(values);
-        self.head = (self.head + 1) % self.cap;
+        self.head = (self.head + 1) & (self.cap - 1);
         self.len = (self.len + 1).min(self.cap);
         self.pushed += 1;
         true
     }
 
     fn slot(&self, k: usize) -> usize {
-        (self.head + self.cap - self.len + k) % self.cap
+        (self.head + self.cap - self.len + k) & (self.cap - 1)
     }
     /// Time of buffered sample `k` (0 = oldest).
     fn time(&self, k: usize) -> Time {

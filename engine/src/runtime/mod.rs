@@ -229,7 +229,7 @@ impl Runtime {
         let simulated = partitions
             .iter()
             .flat_map(|p| p.nodes.iter())
-            .map(|n| n.next_time)
+            .map(|n| n.clock.time())
             .max()
             .unwrap_or(Time::ZERO)
             .min(end);

@@ -11,8 +11,11 @@ use crate::runtime::error::RunError;
 use crate::runtime::io::{InputState, OutputState};
 use crate::runtime::link::{LinkBuffer, Reader};
 use crate::runtime::stats::NodeStats;
-use crate::time::{Rate, Time};
+use crate::time::{Rate, TickClock, Time};
 use crate::transport::{Inbound, Outbound};
+
+/// In simulated time, the step time of one tick in this many is measured for the run summary.
+pub(crate) const SIM_TIMING_EVERY: u64 = 8;
 
 /// Where an input's samples come from.
 pub(crate) struct Feed {
@@ -37,8 +40,8 @@ pub(crate) struct Node {
     pub kind: String,
     pub rate: Rate,
     pub component: Box<dyn Component>,
-    pub next_tick: u64,
-    pub next_time: Time,
+    /// The next tick to run and its time.
+    pub clock: TickClock,
     pub inputs: Vec<InputState>,
     pub feeds: Vec<Option<Feed>>,
     pub outputs: Vec<OutputState>,
@@ -57,8 +60,7 @@ impl Node {
             kind,
             rate,
             component,
-            next_tick: 0,
-            next_time: Time::ZERO,
+            clock: TickClock::new(rate),
             inputs: Vec::new(),
             feeds: Vec::new(),
             outputs: Vec::new(),
@@ -71,13 +73,26 @@ impl Node {
     }
 }
 
-#[derive(Default)]
 pub(crate) struct Partition {
     pub name: Option<String>,
     /// In execution order.
     pub nodes: Vec<Node>,
     pub buffers: Vec<LinkBuffer>,
     pub inbound: Vec<Box<dyn Inbound>>,
+    /// Times steps from the CPU's time-stamp counter.
+    pub timer: quanta::Clock,
+}
+
+impl Default for Partition {
+    fn default() -> Self {
+        Partition {
+            name: None,
+            nodes: Vec::new(),
+            buffers: Vec::new(),
+            inbound: Vec::new(),
+            timer: quanta::Clock::new(),
+        }
+    }
 }
 
 fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
@@ -159,7 +174,7 @@ impl Partition {
                 Err(p) => Some(RunError::Panicked {
                     component: node.id.clone(),
                     kind: node.kind.clone(),
-                    at: node.next_time,
+                    at: node.clock.time(),
                     message: panic_message(p),
                 }),
             };
@@ -178,7 +193,7 @@ impl Partition {
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
         loop {
-            let Some(now) = self.nodes.iter().map(|n| n.next_time).min() else {
+            let Some(now) = self.nodes.iter().map(|n| n.clock.time()).min() else {
                 return Ok(());
             };
             if now >= end {
@@ -191,7 +206,7 @@ impl Partition {
                 clock.wait_until(now);
             }
             for k in 0..self.nodes.len() {
-                if self.nodes[k].next_time == now {
+                if self.nodes[k].clock.time() == now {
                     self.step_node(k, now, mode, clock, abort)?;
                 }
             }
@@ -210,6 +225,7 @@ impl Partition {
             nodes,
             buffers,
             inbound,
+            timer,
             ..
         } = self;
         let node = &mut nodes[k];
@@ -225,24 +241,29 @@ impl Partition {
             }
             feed.reader.read(buf, now, input);
         }
-        let started = Instant::now();
-        if mode == ClockMode::Wall {
-            node.stats
-                .lateness_ns
-                .saturating_record(clock.lateness_ns(now, started).max(1));
+        // Step time from the TSC (a few ns per read); the wall clock's own time only where lateness needs it.
+        let started = if mode == ClockMode::Wall { Some(Instant::now()) } else { None };
+        if let Some(started) = started {
+            node.stats.lateness_ns.saturating_record(clock.lateness_ns(now, started).max(1));
         }
         let mut ctx = StepContext {
             now,
-            tick: node.next_tick,
+            tick: node.clock.tick(),
             rate: node.rate,
             inputs: &node.inputs,
             outputs: &mut node.outputs,
         };
         let component = &mut node.component;
+        // Wall clock times every step (lateness and overruns need it); sim clock samples every
+        // SIM_TIMING_EVERY-th tick so that timing does not dominate the cost of small steps.
+        let timed = started.is_some() || node.clock.tick() % SIM_TIMING_EVERY == 0;
+        let t0 = if timed { timer.raw() } else { 0 };
         let result = catch_unwind(AssertUnwindSafe(|| component.step(&mut ctx)));
-        let finished = Instant::now();
-        node.stats
-            .record_step((finished - started).as_nanos() as u64);
+        let step_ns = if timed { timer.delta_as_nanos(t0, timer.raw()) } else { 0 };
+        node.stats.steps += 1;
+        if timed {
+            node.stats.record_step(step_ns);
+        }
         match result {
             Ok(Ok(())) => {}
             Ok(Err(source)) => {
@@ -262,9 +283,10 @@ impl Partition {
                 })
             }
         }
-        node.next_tick += 1;
-        node.next_time = node.rate.tick_time(node.next_tick);
-        if mode == ClockMode::Wall && finished > clock.instant_of(node.next_time) {
+        node.clock.advance();
+        let next_time = node.clock.time();
+        let finished = started.map(|s| s + std::time::Duration::from_nanos(step_ns));
+        if finished.is_some_and(|f| f > clock.instant_of(next_time)) {
             node.stats.overruns += 1;
         }
         for o in 0..node.outputs.len() {
@@ -294,16 +316,16 @@ impl Partition {
                         }
                         Sink::Out(tx) if valid => {
                             tx.send(now, &out.values).map_err(|_| RunError::Aborted)?;
-                            tx.watermark(node.next_time);
+                            tx.watermark(next_time);
                         }
-                        Sink::Out(tx) => tx.watermark(node.next_time),
+                        Sink::Out(tx) => tx.watermark(next_time),
                         Sink::Local(_) => {}
                     }
                 }
             } else {
                 for sink in &mut node.sinks[o] {
                     if let Sink::Out(tx) = sink {
-                        tx.watermark(node.next_time);
+                        tx.watermark(next_time);
                     }
                 }
             }

@@ -105,6 +105,7 @@ impl RunReport {
             );
         }
         let _ = writeln!(s, " {:>8}", "dropped");
+
         for c in &self.components {
             let _ = write!(
                 s,
@@ -129,6 +130,13 @@ impl RunReport {
                 );
             }
             let _ = writeln!(s, " {:>8}", c.rejected + c.lost + c.out_of_order);
+        }
+        if !wall {
+            let _ = writeln!(
+                s,
+                "(sim clock: step times measured on every {}th tick; dropped = rejected NaN/invalid outputs + lost + out-of-order input samples)",
+                crate::runtime::partition::SIM_TIMING_EVERY
+            );
         }
         s
     }

@@ -10,8 +10,8 @@ fn histogram() -> Histogram<u64> {
 #[derive(Clone, Debug)]
 pub struct NodeStats {
     pub steps: u64,
+    /// Measured step times: every step in wall clock, a regular sample of them in sim clock.
     pub step_ns: Histogram<u64>,
-    pub step_total_ns: u64,
     /// Wall clock only: how late each step started after its scheduled instant.
     pub lateness_ns: Histogram<u64>,
     /// Wall clock only: steps that finished after the component's next tick was due.
@@ -25,7 +25,6 @@ impl Default for NodeStats {
         NodeStats {
             steps: 0,
             step_ns: histogram(),
-            step_total_ns: 0,
             lateness_ns: histogram(),
             overruns: 0,
             rejected: 0,
@@ -35,8 +34,6 @@ impl Default for NodeStats {
 
 impl NodeStats {
     pub(crate) fn record_step(&mut self, ns: u64) {
-        self.steps += 1;
-        self.step_total_ns += ns;
         self.step_ns.saturating_record(ns.max(1));
     }
 }

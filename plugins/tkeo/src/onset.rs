@@ -1,0 +1,295 @@
+//! `tkeo.onset`: Teager–Kaiser energy of one EMG channel, and the onsets of muscle activity in it.
+
+use myoflow_engine::schemars::JsonSchema;
+use myoflow_engine::serde::{Deserialize, Serialize};
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+
+/// Detects muscle-activity onsets in one EMG channel from its Teager–Kaiser energy (Kaiser, ICASSP
+/// 1990; applied to EMG onset detection by Li, Zhou & Aruin, Ann. Biomed. Eng. 2007, and Solnik et
+/// al., Eur. J. Appl. Physiol. 2010), with a threshold learnt from a rest period at the start:
+///
+/// ```text
+/// (1)  ψ[n] = x[n]² − x[n−1]·x[n+1]                       Teager–Kaiser energy operator
+/// (2)  e[n] = (1/N) Σ_{k=n−N+1..n} |ψ[k]|                 rectified, boxcar of N samples
+/// (3)  T    = μ + h·σ                                      μ, σ of e over the baseline period
+/// (4)  onset when e > T for M consecutive samples, outside the refractory period
+/// ```
+///
+/// Ports: `in` (f64, the EMG in any unit u, best after a powerline notch and a high-pass); `energy`
+/// (f64, e of eq. (2), u²); `threshold` (f64, T of eq. (3), u², published once the baseline is over);
+/// `onset` (bool, true on the one tick an activation is declared); `active` (bool, true from a declared
+/// onset until the energy falls back to T or below).
+///
+/// Choices the papers leave open, and what this component does:
+/// - **Causality.** ψ[n] needs x[n+1], so at tick n the component computes ψ[n−1]: `energy` lags the
+///   input by one sample (plus the (N−1)/2 samples of the boxcar's group delay). The first ψ is known
+///   at tick 2.
+/// - **Smoothing.** |ψ| is averaged over `smoothing_ms` (N = round(smoothing_ms·fs/1000), at least 1
+///   sample). Until N values of ψ exist, `energy` is the mean of those that do (0 before the first).
+/// - **Baseline.** The first `baseline_ms` of the run (B ticks) must be rest. μ and σ (population
+///   standard deviation, divisor n) are taken over the values of e computed from a full window, i.e.
+///   ticks N+1 … B−1, so the baseline must be at least N+3 ticks long. T is fixed from tick B on;
+///   nothing is detected before.
+/// - **Minimum duration.** An onset is declared at the M-th consecutive tick with e > T
+///   (M = round(min_duration_ms·fs/1000), at least 1): `onset` fires M−1 ticks after the first
+///   supra-threshold sample, which keeps the detector causal.
+/// - **Offset and refractory period.** Activity ends at the first tick with e ≤ T. For the next
+///   R = round(refractory_ms·fs/1000) ticks, supra-threshold energy is ignored (and does not count
+///   towards M), so the tail of one contraction does not read as a new onset.
+pub struct TkeoOnset {
+    h: f64,
+    baseline_ticks: u64,
+    min_ticks: u64,
+    refractory_ticks: u64,
+    /// x[n−2], x[n−1].
+    previous: [f64; 2],
+    /// Ticks seen so far (the index n of the current sample).
+    n: u64,
+    smoothing: Boxcar,
+    baseline: RunningStats,
+    threshold: Option<f64>,
+    /// Consecutive ticks above threshold while idle.
+    run: u64,
+    active: bool,
+    refractory_left: u64,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(crate = "myoflow_engine::serde", deny_unknown_fields)]
+#[schemars(crate = "myoflow_engine::schemars")]
+pub struct TkeoOnsetParams {
+    /// Length of the boxcar averaging |ψ|, in ms (eq. 2). 0 means no smoothing (one sample).
+    #[serde(default = "twenty_ms")]
+    pub smoothing_ms: f64,
+    /// The rest period at the start of the run the threshold is learnt from, in ms.
+    #[serde(default = "one_second")]
+    pub baseline_ms: f64,
+    /// h of eq. (3): how many baseline standard deviations above the baseline mean the threshold is.
+    #[serde(default = "three")]
+    pub threshold_sd: f64,
+    /// How long the energy must stay above the threshold before an onset is declared, in ms.
+    #[serde(default = "twenty_five_ms")]
+    pub min_duration_ms: f64,
+    /// After an activity ends, how long a new onset cannot be declared, in ms.
+    #[serde(default = "hundred_ms")]
+    pub refractory_ms: f64,
+}
+
+fn twenty_ms() -> f64 {
+    20.0
+}
+fn one_second() -> f64 {
+    1000.0
+}
+fn three() -> f64 {
+    3.0
+}
+fn twenty_five_ms() -> f64 {
+    25.0
+}
+fn hundred_ms() -> f64 {
+    100.0
+}
+
+const ENERGY: usize = 0;
+const THRESHOLD: usize = 1;
+const ONSET: usize = 2;
+const ACTIVE: usize = 3;
+
+/// A boxcar mean over the last `len` values, allocated once.
+struct Boxcar {
+    values: Vec<f64>,
+    next: usize,
+    filled: usize,
+    sum: f64,
+}
+
+impl Boxcar {
+    fn new(len: usize) -> Boxcar {
+        Boxcar {
+            values: vec![0.0; len],
+            next: 0,
+            filled: 0,
+            sum: 0.0,
+        }
+    }
+    fn push(&mut self, v: f64) {
+        self.sum += v - self.values[self.next];
+        self.values[self.next] = v;
+        self.next += 1;
+        self.filled = (self.filled + 1).min(self.values.len());
+        if self.next == self.values.len() {
+            self.next = 0;
+            // Once per window, drop the rounding the running sum has gathered.
+            self.sum = self.values.iter().sum();
+        }
+    }
+    fn is_full(&self) -> bool {
+        self.filled == self.values.len()
+    }
+    fn mean(&self) -> f64 {
+        if self.filled == 0 {
+            0.0
+        } else {
+            self.sum / self.filled as f64
+        }
+    }
+}
+
+/// Mean and population standard deviation, one value at a time (Welford).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunningStats {
+    count: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl RunningStats {
+    pub fn push(&mut self, v: f64) {
+        self.count += 1;
+        let delta = v - self.mean;
+        self.mean += delta / self.count as f64;
+        self.m2 += delta * (v - self.mean);
+    }
+    pub fn mean(&self) -> f64 {
+        self.mean
+    }
+    /// The population standard deviation (divisor n).
+    pub fn std(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            (self.m2 / self.count as f64).sqrt()
+        }
+    }
+}
+
+/// `ms` at `fs_hz` in whole ticks, or why `ms` is no duration.
+fn ticks(param: &str, ms: f64, fs_hz: f64) -> Result<u64, BuildError> {
+    if !(ms.is_finite() && ms >= 0.0) {
+        return Err(BuildError::param(
+            param,
+            "must be a duration of 0 ms or more",
+        ));
+    }
+    Ok((ms * fs_hz / 1000.0).round() as u64)
+}
+
+impl ComponentKind for TkeoOnset {
+    type Params = TkeoOnsetParams;
+    const KIND: &'static str = "tkeo.onset";
+    const DOC: &'static str =
+        "Teager–Kaiser energy of an EMG channel; onsets above a baseline mean + h·std threshold, with minimum duration and refractory period.";
+
+    fn ports(p: &TkeoOnsetParams) -> Result<Ports, BuildError> {
+        if !(p.threshold_sd.is_finite() && p.threshold_sd >= 0.0) {
+            return Err(BuildError::param("threshold_sd", "must be 0 or more"));
+        }
+        Ok(Ports::new()
+            .input("in", 1, "EMG, any unit u")
+            .output("energy", 1, "smoothed |Teager–Kaiser energy|, u²")
+            .output("threshold", 1, "baseline mean + h·std of energy, u²")
+            .bool_output("onset", 1, "true on the tick an onset is declared")
+            .bool_output("active", 1, "true while a detected activation lasts"))
+    }
+
+    fn build(p: TkeoOnsetParams, env: &BuildEnv) -> Result<Self, BuildError> {
+        Self::ports(&p)?;
+        let fs = env.rate.as_hz_f64();
+        let smoothing = ticks("smoothing_ms", p.smoothing_ms, fs)?.max(1);
+        let baseline_ticks = ticks("baseline_ms", p.baseline_ms, fs)?;
+        if baseline_ticks < smoothing + 3 {
+            return Err(BuildError::param(
+                "baseline_ms",
+                format!(
+                    "gives {baseline_ticks} samples at {fs} Hz, too few for a mean and a standard deviation of the energy smoothed over {smoothing} samples; it needs at least {} samples",
+                    smoothing + 3
+                ),
+            ));
+        }
+        Ok(TkeoOnset {
+            h: p.threshold_sd,
+            baseline_ticks,
+            min_ticks: ticks("min_duration_ms", p.min_duration_ms, fs)?.max(1),
+            refractory_ticks: ticks("refractory_ms", p.refractory_ms, fs)?,
+            previous: [0.0; 2],
+            n: 0,
+            smoothing: Boxcar::new(smoothing as usize),
+            baseline: RunningStats::default(),
+            threshold: None,
+            run: 0,
+            active: false,
+            refractory_left: 0,
+        })
+    }
+}
+
+impl TkeoOnset {
+    /// Eq. (4) for one tick: whether an onset is declared now.
+    fn detect(&mut self, above: bool) -> bool {
+        if self.active {
+            if !above {
+                self.active = false;
+                self.refractory_left = self.refractory_ticks;
+            }
+            return false;
+        }
+        if self.refractory_left > 0 {
+            self.refractory_left -= 1;
+            self.run = 0;
+            return false;
+        }
+        self.run = if above { self.run + 1 } else { 0 };
+        if self.run >= self.min_ticks {
+            self.run = 0;
+            self.active = true;
+            return true;
+        }
+        false
+    }
+}
+
+impl Component for TkeoOnset {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        let x = ctx.input_scalar(0);
+        let n = self.n;
+        self.n += 1;
+        if n >= 2 {
+            let [x_2, x_1] = self.previous;
+            // ψ[n−1], eq. (1), the newest one x[n] allows.
+            let psi = x_1 * x_1 - x_2 * x;
+            self.smoothing.push(psi.abs());
+        }
+        self.previous = [self.previous[1], x];
+        let energy = self.smoothing.mean();
+        ctx.set_scalar(ENERGY, energy);
+
+        let threshold = match self.threshold {
+            Some(t) => t,
+            None if n < self.baseline_ticks => {
+                if self.smoothing.is_full() {
+                    self.baseline.push(energy);
+                }
+                ctx.skip_output(THRESHOLD);
+                ctx.set_bool(ONSET, 0, false);
+                ctx.set_bool(ACTIVE, 0, false);
+                return Ok(());
+            }
+            None => {
+                let t = self.baseline.mean() + self.h * self.baseline.std(); // eq. (3)
+                self.threshold = Some(t);
+                t
+            }
+        };
+        ctx.set_scalar(THRESHOLD, threshold);
+        let onset = self.detect(energy > threshold);
+        ctx.set_bool(ONSET, 0, onset);
+        ctx.set_bool(ACTIVE, 0, self.active);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;
