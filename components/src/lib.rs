@@ -5,6 +5,7 @@ pub mod dsp;
 pub mod filter;
 pub mod kinematics;
 pub mod math;
+pub mod source;
 
 use myoflow_engine::{Registry, RegistryError};
 
@@ -16,6 +17,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::moving_rms::MovingRms>()?;
     reg.register::<filter::moving_variance::MovingVariance>()?;
     reg.register::<math::sum::Sum>()?;
+    reg.register::<source::signal::SignalGenerator>()?;
     Ok(())
 }
 
