@@ -5,6 +5,7 @@ pub mod dsp;
 pub mod filter;
 pub mod kinematics;
 pub mod math;
+pub mod sink;
 pub mod source;
 
 use myoflow_engine::{Registry, RegistryError};
@@ -18,6 +19,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::moving_variance::MovingVariance>()?;
     reg.register::<math::sum::Sum>()?;
     reg.register::<source::signal::SignalGenerator>()?;
+    reg.register::<sink::csv_recorder::CsvRecorder>()?;
     Ok(())
 }
 

@@ -1,0 +1,375 @@
+//! `sink.csv_recorder`: writes its inputs to a CSV file, one row per tick.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::PathBuf;
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StartContext,
+    StepContext, Time,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Bytes buffered between writes to the file (a few hundred rows of a few channels).
+const BUFFER_BYTES: usize = 64 * 1024;
+
+/// Records a CSV file: a header `time_s, <column>, …`, then at every tick one row with the tick time
+/// in seconds and the current value of every channel of every input, in the order the params list them.
+///
+/// Ports: one f64 input per recorded signal — `in` (× `columns.len()`) with `columns`, or one input
+/// per entry of `inputs`, named and sized by it. No outputs. The file keeps the inputs' units.
+///
+/// Choices:
+/// - The file is created (truncated if it exists) in `start` and flushed in `stop`, also when the
+///   graph stops on an error. Its path is resolved against the graph file's directory.
+/// - `step` does no system call of its own: rows go into a 64 KiB buffer (the csv writer's, which
+///   plays the role of a `BufWriter`) that reaches the file when full, about once per few hundred
+///   ticks. Formatting uses stack buffers, so `step` does not allocate.
+/// - Time is written exactly, as the tick's whole nanoseconds in decimal seconds (`0.033333333`);
+///   values in the shortest form that reads back to the same `f64` (`0.1`, `1e-300`), so a file replays
+///   bit for bit through `source.csv_replay`.
+/// - Rows start at the first tick at which every input has received a sample (no placeholder zeros in
+///   the file); after that an input that falls silent is written with its held value.
+pub struct CsvRecorder {
+    path: PathBuf,
+    header: Vec<String>,
+    inputs: usize,
+    writer: Option<csv::Writer<File>>,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CsvRecorderParams {
+    /// The file to write, relative to the graph file's directory; replaced if it exists.
+    pub path: PathBuf,
+    /// Column names of the single input `in`, one per channel. Give this or `inputs`.
+    #[serde(default)]
+    pub columns: Vec<String>,
+    /// Several inputs, each `{ name = "emg", columns = ["emg0", "emg1"] }`, recorded in this order.
+    /// Give this or `columns`.
+    #[serde(default)]
+    pub inputs: Vec<RecordedInput>,
+    /// Name of the time column.
+    #[serde(default = "time_s")]
+    pub time_column: String,
+}
+
+/// One recorded input: its port name and one column name per channel.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RecordedInput {
+    pub name: String,
+    pub columns: Vec<String>,
+}
+
+fn time_s() -> String {
+    "time_s".into()
+}
+
+impl CsvRecorderParams {
+    /// The inputs to record, checked: `(port name, column names)`.
+    fn recorded(&self) -> Result<Vec<RecordedInput>, BuildError> {
+        let recorded = match (self.columns.is_empty(), self.inputs.is_empty()) {
+            (false, true) => vec![RecordedInput {
+                name: "in".into(),
+                columns: self.columns.clone(),
+            }],
+            (true, false) => self.inputs.clone(),
+            (true, true) => {
+                return Err(BuildError::param(
+                    "columns",
+                    "or `inputs` must name the columns to record",
+                ))
+            }
+            (false, false) => {
+                return Err(BuildError::param(
+                    "inputs",
+                    "cannot be given together with `columns`; use one of them",
+                ))
+            }
+        };
+        let mut names: Vec<&str> = vec![&self.time_column];
+        for input in &recorded {
+            let valid_port = !input.name.is_empty()
+                && input
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if !valid_port || recorded.iter().filter(|i| i.name == input.name).count() > 1 {
+                return Err(BuildError::param(
+                    "inputs",
+                    format!(
+                        "input name `{}` must be unique and made of letters, digits and `_`",
+                        input.name
+                    ),
+                ));
+            }
+            if input.columns.is_empty() {
+                return Err(BuildError::param(
+                    "inputs",
+                    format!("input `{}` names no columns", input.name),
+                ));
+            }
+            for c in &input.columns {
+                if c.is_empty() || names.contains(&c.as_str()) {
+                    return Err(BuildError::param(
+                        "columns",
+                        format!(
+                            "column `{c}` is empty or appears twice (the time column is `{}`)",
+                            self.time_column
+                        ),
+                    ));
+                }
+                names.push(c);
+            }
+        }
+        Ok(recorded)
+    }
+}
+
+impl ComponentKind for CsvRecorder {
+    type Params = CsvRecorderParams;
+    const KIND: &'static str = "sink.csv_recorder";
+    const DOC: &'static str =
+        "Writes the tick time and every input channel to a CSV file, one row per tick.";
+
+    fn ports(p: &CsvRecorderParams) -> Result<Ports, BuildError> {
+        let mut ports = Ports::new();
+        for input in p.recorded()? {
+            ports = ports.input(&input.name, input.columns.len(), "recorded signal");
+        }
+        Ok(ports)
+    }
+
+    fn build(p: CsvRecorderParams, env: &BuildEnv) -> Result<Self, BuildError> {
+        let recorded = p.recorded()?;
+        let path = env.resolve(&p.path);
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !dir.is_dir() {
+            return Err(BuildError::param(
+                "path",
+                format!(
+                    "`{}`: the directory `{}` does not exist",
+                    path.display(),
+                    dir.display()
+                ),
+            ));
+        }
+        let mut header = vec![p.time_column.clone()];
+        header.extend(recorded.iter().flat_map(|i| i.columns.iter().cloned()));
+        Ok(CsvRecorder {
+            path,
+            header,
+            inputs: recorded.len(),
+            writer: None,
+        })
+    }
+}
+
+impl CsvRecorder {
+    fn failed(&self, what: &str, e: impl std::fmt::Display) -> ComponentError {
+        ComponentError::failed(format!("{what} `{}`: {e}", self.path.display()))
+    }
+}
+
+/// `t` in decimal seconds, exact to the nanosecond, without trailing zeros: `1`, `0.001`, `2.5`.
+fn format_time(t: Time, buf: &mut [u8; 32]) -> &[u8] {
+    let ns = t.as_nanos();
+    let (secs, frac) = (ns / 1_000_000_000, ns % 1_000_000_000);
+    let mut cursor = &mut buf[..];
+    let ok = if frac == 0 {
+        write!(cursor, "{secs}")
+    } else {
+        write!(cursor, "{secs}.{frac:09}")
+    };
+    debug_assert!(ok.is_ok(), "20 + 1 + 9 digits fit in 32 bytes");
+    let mut len = 32 - cursor.len();
+    if frac != 0 {
+        while buf[len - 1] == b'0' {
+            len -= 1;
+        }
+    }
+    &buf[..len]
+}
+
+/// `v` in the shortest decimal that parses back to the same `f64`; exponent form outside
+/// `[1e-5, 1e16)` so no number needs more than 24 bytes.
+fn format_value(v: f64, buf: &mut [u8; 32]) -> &[u8] {
+    let mut cursor = &mut buf[..];
+    let a = v.abs();
+    let ok = if a == 0.0 || (1e-5..1e16).contains(&a) {
+        write!(cursor, "{v}")
+    } else {
+        write!(cursor, "{v:e}")
+    };
+    debug_assert!(ok.is_ok(), "an f64 in these forms fits in 32 bytes");
+    let len = 32 - cursor.len();
+    &buf[..len]
+}
+
+impl Component for CsvRecorder {
+    fn start(&mut self, _ctx: &mut StartContext<'_>) -> Result<(), ComponentError> {
+        let file = File::create(&self.path).map_err(|e| self.failed("cannot create", e))?;
+        let mut writer = csv::WriterBuilder::new()
+            .buffer_capacity(BUFFER_BYTES)
+            .from_writer(file);
+        writer
+            .write_record(&self.header)
+            .map_err(|e| self.failed("cannot write", e))?;
+        self.writer = Some(writer);
+        Ok(())
+    }
+
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if (0..self.inputs).any(|i| ctx.input_stamp(i).is_none()) {
+            return Ok(());
+        }
+        let Some(writer) = self.writer.as_mut() else {
+            return Err(ComponentError::failed("stepped before start"));
+        };
+        let mut buf = [0u8; 32];
+        let mut result = writer.write_field(format_time(ctx.now(), &mut buf));
+        for i in 0..self.inputs {
+            for &v in ctx.input(i) {
+                result = result.and_then(|()| writer.write_field(format_value(v, &mut buf)));
+            }
+        }
+        result = result.and_then(|()| writer.write_record(None::<&[u8]>));
+        result.map_err(|e| self.failed("cannot write", e))
+    }
+
+    fn stop(&mut self) -> Result<(), ComponentError> {
+        match self.writer.take() {
+            Some(mut writer) => writer.flush().map_err(|e| self.failed("cannot write", e)),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sink::scratch::ScratchDir;
+    use myoflow_engine::{Harness, Rate};
+
+    fn recorder(dir: &ScratchDir, params: CsvRecorderParams, rate: Rate) -> Harness {
+        let mut env = BuildEnv::standalone("rec", rate, 0);
+        env.base_dir = dir.path().to_path_buf();
+        Harness::with_env::<CsvRecorder>(params, env).unwrap()
+    }
+
+    fn params(path: &str, columns: &[&str]) -> CsvRecorderParams {
+        CsvRecorderParams {
+            path: path.into(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            inputs: Vec::new(),
+            time_column: time_s(),
+        }
+    }
+
+    #[test]
+    fn writes_a_header_then_one_row_per_tick_flushed_at_stop() {
+        let dir = ScratchDir::new("recorder_rows");
+        let rate = Rate::hz(30);
+        let mut h = recorder(&dir, params("out.csv", &["x", "y"]), rate);
+        h.feed("in", Time::ZERO, &[0.1, -2.0]);
+        h.feed("in", rate.tick_time(2), &[1e-300, 12345.5]);
+        h.run_ticks(3).unwrap();
+        h.finish().unwrap();
+        let text = std::fs::read_to_string(dir.path().join("out.csv")).unwrap();
+        assert_eq!(
+            text,
+            "time_s,x,y\n0,0.1,-2\n0.033333333,0.1,-2\n0.066666666,1e-300,12345.5\n"
+        );
+    }
+
+    #[test]
+    fn several_inputs_in_order_and_rows_only_once_every_input_has_a_sample() {
+        let dir = ScratchDir::new("recorder_inputs");
+        let rate = Rate::hz(10);
+        let mut p = params("two.csv", &[]);
+        p.time_column = "t".into();
+        p.inputs = vec![
+            RecordedInput {
+                name: "emg".into(),
+                columns: vec!["e0".into(), "e1".into()],
+            },
+            RecordedInput {
+                name: "angle".into(),
+                columns: vec!["elbow".into()],
+            },
+        ];
+        let mut h = recorder(&dir, p, rate);
+        h.feed("emg", Time::ZERO, &[1.0, 2.0]);
+        h.feed("angle", rate.tick_time(1), &[0.5]);
+        h.run_ticks(3).unwrap();
+        h.finish().unwrap();
+        let text = std::fs::read_to_string(dir.path().join("two.csv")).unwrap();
+        assert_eq!(text, "t,e0,e1,elbow\n0.1,1,2,0.5\n0.2,1,2,0.5\n");
+    }
+
+    #[test]
+    fn numbers_are_written_exactly() {
+        let mut buf = [0u8; 32];
+        for v in [
+            0.0,
+            -0.0,
+            0.1,
+            1.0 / 3.0,
+            -123456.789,
+            1e16,
+            9.9e15,
+            1e-5,
+            9e-6,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+        ] {
+            let s = std::str::from_utf8(format_value(v, &mut buf))
+                .unwrap()
+                .to_string();
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+        }
+        let mut t = |ns| {
+            std::str::from_utf8(format_time(Time(ns), &mut buf))
+                .unwrap()
+                .to_string()
+        };
+        assert_eq!(t(0), "0");
+        assert_eq!(t(1_000_000), "0.001");
+        assert_eq!(t(2_500_000_000), "2.5");
+        assert_eq!(t(u64::MAX), "18446744073.709551615");
+    }
+
+    #[test]
+    fn bad_column_lists_and_a_missing_directory_are_refused() {
+        let dir = ScratchDir::new("recorder_refused");
+        let err = |p: CsvRecorderParams| {
+            let mut env = BuildEnv::standalone("rec", Rate::hz(10), 0);
+            env.base_dir = dir.path().to_path_buf();
+            Harness::with_env::<CsvRecorder>(p, env)
+                .err()
+                .unwrap()
+                .to_string()
+        };
+        assert_eq!(
+            err(params("a.csv", &[])),
+            "param `columns` or `inputs` must name the columns to record"
+        );
+        assert_eq!(
+            err(params("a.csv", &["x", "x"])),
+            "param `columns` column `x` is empty or appears twice (the time column is `time_s`)"
+        );
+        assert_eq!(
+            err(params("a.csv", &["time_s"])),
+            "param `columns` column `time_s` is empty or appears twice (the time column is `time_s`)"
+        );
+        let missing = err(params("no/such/dir/a.csv", &["x"]));
+        assert!(missing.starts_with("param `path` `"), "{missing}");
+        assert!(missing.ends_with("does not exist"), "{missing}");
+    }
+}
