@@ -150,6 +150,45 @@ pub enum GraphError {
         kind: String,
         message: String,
     },
+    #[error("{at}: host `{host}`: {message}")]
+    BadHost {
+        at: Location,
+        host: String,
+        message: String,
+    },
+    #[error("{at}: component `{component}` runs on unknown host `{host}`{}; the graph's hosts are {}", hint(.suggestions), names(.available))]
+    UnknownHost {
+        at: Location,
+        component: String,
+        host: String,
+        suggestions: Vec<String>,
+        available: Vec<String>,
+    },
+    #[error("{at}: component `{component}` names no host; a graph with `[hosts]` says where every component runs: add `host = \"NAME\"` with one of {}", names(.available))]
+    MissingHost {
+        at: Location,
+        component: String,
+        available: Vec<String>,
+    },
+    #[error("{at}: {what} `{name}` cannot be part of a zenoh key expression: {reason}")]
+    NotKeySafe {
+        at: Location,
+        what: String,
+        name: String,
+        reason: String,
+    },
+    #[error("{at}: the graph has no host `{host}`; its hosts are {}", names(.available))]
+    NoSuchHost {
+        at: Location,
+        host: String,
+        available: Vec<String>,
+    },
+    #[error("{at}: host `{host}`: {message}")]
+    Network {
+        at: Location,
+        host: String,
+        message: String,
+    },
 }
 
 /// All the errors found in one graph, in file order.

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use toml::Spanned;
 
 use crate::graph::error::{GraphError, GraphErrors};
+use crate::graph::hosts::{check_placement, load_hosts};
 use crate::graph::model::{ComponentDecl, Graph, Link, PortRef};
 use crate::graph::order::topological;
 use crate::graph::raw::{RawComponent, RawGraph, RawInput, RawInputValue};
@@ -91,6 +92,16 @@ impl Loader<'_> {
         let mut comps: Vec<(Spanned<String>, Spanned<RawComponent>)> =
             raw.components.into_iter().collect();
         comps.sort_by_key(|(id, _)| id.span().start);
+        let hosts = load_hosts(raw.hosts, &self.source, &mut self.errors);
+        let graph_span = raw.graph.span();
+        check_placement(
+            &header.name,
+            graph_span,
+            &comps,
+            &hosts,
+            &self.source,
+            &mut self.errors,
+        );
 
         let mut pending: Vec<Pending> = Vec::new();
         for (id, comp) in comps {
@@ -134,6 +145,7 @@ impl Loader<'_> {
             source: self.source.clone(),
             components: decls,
             links,
+            hosts,
         };
         if self.errors.is_empty() {
             if let Err(cycle) = topological(&graph) {
@@ -257,6 +269,7 @@ impl Loader<'_> {
             params,
             ports,
             group: comp.group.map(|g| g.into_inner()),
+            host: comp.host.map(|h| h.into_inner()),
             doc: comp.doc,
             at,
         };

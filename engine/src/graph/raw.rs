@@ -14,6 +14,30 @@ pub(crate) struct RawGraph {
     /// Plugin libraries whose kinds the components use (`[plugins]`); see `graph::plugins`.
     #[serde(default)]
     pub plugins: Option<RawPlugins>,
+    /// The processes a split graph runs in (`[hosts.NAME]`); empty for a one-process graph.
+    #[serde(default)]
+    pub hosts: BTreeMap<Spanned<String>, Spanned<RawHost>>,
+}
+
+/// A `[hosts.NAME]` table: how one process of a split graph joins the zenoh network.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawHost {
+    /// zenoh endpoints to listen on, e.g. `"tcp/0.0.0.0:7447"`.
+    #[serde(default)]
+    pub listen: Vec<Spanned<String>>,
+    /// zenoh endpoints to connect to (another host's `listen`, or a zenoh router).
+    #[serde(default)]
+    pub connect: Vec<Spanned<String>>,
+    /// A zenoh configuration file (JSON5), relative to the graph file.
+    #[serde(default)]
+    pub config: Option<Spanned<String>>,
+    /// `"peer"` (the default) or `"client"` (through a zenoh router).
+    #[serde(default)]
+    pub mode: Option<Spanned<String>>,
+    /// zenoh configuration settings by path, e.g. `"transport/link/tls/root_ca_certificate" = "ca.pem"`.
+    #[serde(default)]
+    pub zenoh: BTreeMap<String, toml::Value>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -40,6 +64,9 @@ pub(crate) struct RawComponent {
     /// Components sharing a group name run on their own scheduler thread.
     #[serde(default)]
     pub group: Option<Spanned<String>>,
+    /// The `[hosts.NAME]` process this component runs in, when the graph is split.
+    #[serde(default)]
+    pub host: Option<Spanned<String>>,
     #[serde(default)]
     pub doc: Option<String>,
 }

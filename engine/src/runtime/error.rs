@@ -36,4 +36,6 @@ pub enum RunError {
     Aborted,
     #[error("unknown port `{0}` to tap; name it as `component.output`")]
     UnknownTap(String),
+    #[error("the hosts of the split graph could not start together: {0}")]
+    Network(#[from] crate::transport::NetworkError),
 }

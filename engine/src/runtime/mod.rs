@@ -2,6 +2,7 @@
 
 mod clock;
 mod error;
+mod hosts;
 pub(crate) mod io;
 mod link;
 pub(crate) mod partition;
@@ -20,12 +21,12 @@ use std::time::Instant;
 
 use crate::component::BuildEnv;
 use crate::graph::{Graph, GraphError, GraphErrors};
-use crate::plan::Plan;
+use crate::plan::{Plan, PlannedLink};
 use crate::registry::Registry;
 use crate::runtime::io::{InputState, OutputState};
 use crate::runtime::partition::{Feed, Node, Partition, Sink};
 use crate::time::{Span, Time};
-use crate::transport::{channel_pair, Tap};
+use crate::transport::{channel_pair, HostNetwork, Tap};
 
 /// How a run goes.
 #[derive(Clone, Copy, Debug)]
@@ -41,7 +42,12 @@ pub struct Runtime {
     duration: Option<Span>,
     partitions: Vec<Partition>,
     abort: Arc<AtomicBool>,
+    /// The links to the other hosts, when this runtime runs one host of a split graph.
+    network: Option<Box<dyn HostNetwork>>,
 }
+
+/// Extra ring slots on links from another host, whose samples may arrive in bursts.
+const CROSS_HOST_SLACK: usize = 64;
 
 /// A per-component seed: the graph seed mixed with the component id (FNV-1a, then SplitMix64).
 pub fn component_seed(graph_seed: u64, id: &str) -> u64 {
@@ -57,26 +63,94 @@ pub fn component_seed(graph_seed: u64, id: &str) -> u64 {
 }
 
 impl Runtime {
-    /// Builds every component of `graph` (with `seed` overriding the graph's) and wires the links.
+    /// Builds every component of `graph` (with `seed` overriding the graph's) and wires the links, all
+    /// in this process (a graph's `[hosts]` are ignored: no network).
     pub fn build(
         graph: &Graph,
         plan: &Plan,
         registry: &Registry,
         seed: Option<u64>,
     ) -> Result<Runtime, GraphErrors> {
+        Runtime::assemble(graph, plan, registry, seed, None)
+    }
+
+    /// Builds the components `graph` places on `host` only. Their links to components of other hosts
+    /// go through `network`: every output gets a publisher, every input fed from another host a
+    /// subscriber; `run` first waits for the other hosts and starts on the timeline they agree on.
+    pub fn build_for_host(
+        graph: &Graph,
+        plan: &Plan,
+        registry: &Registry,
+        seed: Option<u64>,
+        host: &str,
+        mut network: Box<dyn HostNetwork>,
+    ) -> Result<Runtime, GraphErrors> {
+        let Some(decl) = graph.host(host) else {
+            return Err(GraphError::NoSuchHost {
+                at: graph.source.whole(),
+                host: host.into(),
+                available: graph.hosts.iter().map(|h| h.name.clone()).collect(),
+            }
+            .into());
+        };
+        if !graph
+            .components
+            .iter()
+            .any(|c| c.host.as_deref() == Some(host))
+        {
+            return Err(GraphError::BadHost {
+                at: decl.at.clone(),
+                host: host.into(),
+                message: format!(
+                    "no component runs on it; give components `host = \"{host}\"`"
+                ),
+            }
+            .into());
+        }
+        let mut runtime =
+            Runtime::assemble(graph, plan, registry, seed, Some((host, network.as_mut())))?;
+        runtime.network = Some(network);
+        Ok(runtime)
+    }
+
+    fn assemble(
+        graph: &Graph,
+        plan: &Plan,
+        registry: &Registry,
+        seed: Option<u64>,
+        host: Option<(&str, &mut dyn HostNetwork)>,
+    ) -> Result<Runtime, GraphErrors> {
         let seed = seed.unwrap_or(graph.seed);
         let abort = Arc::new(AtomicBool::new(false));
         let mut errors = Vec::new();
-        // Which partition and slot each component lands in.
-        let mut place = vec![(0usize, 0usize); graph.components.len()];
+        let (host, mut network) = match host {
+            Some((h, n)) => (Some(h), Some(n)),
+            None => (None, None),
+        };
+        let here = |ci: usize| host.is_none() || graph.components[ci].host.as_deref() == host;
+        let capacity = |pl: &PlannedLink| {
+            let l = &graph.links[pl.link];
+            if !here(l.from.component) && !pl.cross_thread {
+                pl.capacity + CROSS_HOST_SLACK
+            } else {
+                pl.capacity
+            }
+        };
+        // Which partition and slot each component of this host lands in.
+        let mut place: Vec<Option<(usize, usize)>> = vec![None; graph.components.len()];
         let mut partitions: Vec<Partition> = Vec::new();
-        for (gi, group) in plan.groups.iter().enumerate() {
+        for group in &plan.groups {
+            let members: Vec<usize> = group.members.iter().copied().filter(|&c| here(c)).collect();
+            if members.is_empty() {
+                continue;
+            }
+            let gi = partitions.len();
             let mut p = Partition {
                 name: group.name.clone(),
                 ..Partition::default()
             };
-            for (slot, &ci) in group.members.iter().enumerate() {
-                place[ci] = (gi, slot);
+            for (slot, &ci) in members.iter().enumerate() {
+                place[ci] = Some((gi, slot));
                 let decl = &graph.components[ci];
                 let env = BuildEnv {
                     id: decl.id.clone(),
@@ -103,7 +177,7 @@ impl Runtime {
                 for (ii, spec) in decl.ports.inputs.iter().enumerate() {
                     let planned = plan.link_into(graph, ci, ii);
                     let max_age = planned.and_then(|pl| graph.links[pl.link].max_age);
-                    let window_cap = planned.map_or(1, |pl| pl.capacity);
+                    let window_cap = planned.map_or(1, capacity);
                     let mut state = InputState::new(spec, max_age, window_cap);
                     state.connected = planned.is_some();
                     node.inputs.push(state);
@@ -123,24 +197,40 @@ impl Runtime {
         if !errors.is_empty() {
             return Err(GraphErrors(errors));
         }
+        if let (Some(host), Some(net)) = (host, network.as_deref_mut()) {
+            hosts::publish_outputs(graph, host, &place, &mut partitions, net)?;
+        }
         for pl in &plan.links {
             let link = &graph.links[pl.link];
-            let (cg, cs) = place[link.to.component];
-            let (pg, ps) = place[link.from.component];
+            // A link into another host is carried by its producer's publisher.
+            let Some((cg, cs)) = place[link.to.component] else {
+                continue;
+            };
             let width = graph.components[link.to.component].ports.inputs[link.to.port]
                 .ty
                 .width;
             let consumer = &mut partitions[cg];
-            consumer.buffers.push(LinkBuffer::new(width, pl.capacity));
+            consumer.buffers.push(LinkBuffer::new(width, capacity(pl)));
             let buffer = consumer.buffers.len() - 1;
-            let inbound = if pl.cross_thread {
-                let (tx, rx) = channel_pair(pl.capacity * 16, abort.clone());
-                consumer.inbound.push(Box::new(rx));
-                partitions[pg].nodes[ps].sinks[link.from.port].push(Sink::Out(Box::new(tx)));
-                Some(partitions[cg].inbound.len() - 1)
-            } else {
-                partitions[pg].nodes[ps].sinks[link.from.port].push(Sink::Local(buffer));
-                None
+            let inbound = match place[link.from.component] {
+                Some((pg, ps)) if pl.cross_thread => {
+                    let (tx, rx) = channel_pair(pl.capacity * 16, abort.clone());
+                    consumer.inbound.push(Box::new(rx));
+                    partitions[pg].nodes[ps].sinks[link.from.port].push(Sink::Out(Box::new(tx)));
+                    Some(partitions[cg].inbound.len() - 1)
+                }
+                Some((pg, ps)) => {
+                    partitions[pg].nodes[ps].sinks[link.from.port].push(Sink::Local(buffer));
+                    None
+                }
+                None => {
+                    let net = network
+                        .as_deref_mut()
+                        .expect("a producer off this host implies a split build");
+                    let rx = hosts::subscribe(graph, host.unwrap_or_default(), pl.link, net)?;
+                    partitions[cg].inbound.push(rx);
+                    Some(partitions[cg].inbound.len() - 1)
+                }
             };
             partitions[cg].nodes[cs].feeds[link.to.port] = Some(Feed {
                 buffer,
@@ -154,6 +244,7 @@ impl Runtime {
             duration: graph.duration,
             partitions,
             abort,
+            network: None,
         })
     }
 
@@ -186,10 +277,24 @@ impl Runtime {
             graph_name,
             mut partitions,
             abort,
+            mut network,
             ..
         } = self;
-        let wall_start = Instant::now();
-        let clock = WallClock::starting_now();
+        let clock = match network.as_deref_mut() {
+            Some(net) => hosts::start(net, options.clock, &abort, &mut partitions)?,
+            None => WallClock::starting_now(),
+        };
+        // A wall-clock run starts at the first tick's instant (the agreed start of a split graph).
+        let first = partitions
+            .iter()
+            .flat_map(|p| p.nodes.iter())
+            .map(|n| n.clock.time())
+            .min()
+            .unwrap_or(Time::ZERO);
+        let wall_start = match options.clock {
+            ClockMode::Wall => Instant::now().max(clock.instant_of(first)),
+            ClockMode::Sim => Instant::now(),
+        };
         let results: Vec<Result<(), RunError>> = if partitions.len() == 1 {
             vec![partitions[0].run(end, options.clock, clock, &abort)]
         } else {
@@ -212,6 +317,9 @@ impl Runtime {
             })
         };
         let wall = wall_start.elapsed();
+        if let Some(net) = network.as_deref_mut() {
+            net.finish();
+        }
         // Report the error that caused the stop, not the aborts it triggered elsewhere.
         if let Some(e) = results
             .iter()

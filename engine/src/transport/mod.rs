@@ -3,10 +3,14 @@
 //! transport: producers write straight into the consumer's [`crate::runtime::LinkBuffer`].
 
 mod channel;
+mod network;
 mod script;
 mod tap;
+#[cfg(feature = "zenoh")]
+pub mod zenoh;
 
 pub use channel::{channel_pair, ChannelIn, ChannelOut};
+pub use network::{HostNetwork, NetworkError, Start, Topic};
 pub use script::ScriptFeed;
 pub use tap::{Tap, TapOut};
 

@@ -1,0 +1,462 @@
+//! The two ends of a cross-host link over zenoh: an [`Outbound`] that publishes an output's samples
+//! (see [`super::wire`]) and an [`Inbound`] that feeds them, with the producer's time stamps, into the
+//! consumer's [`LinkBuffer`] — so the consumer resamples them exactly as it would an in-process link.
+//!
+//! The subscriber's callback (on zenoh's threads) decodes and checks each payload, counts it, and queues
+//! it; the consumer's tick loop only drains that queue, so it never waits on the network in wall-clock
+//! time. In simulated time it waits for the producer's watermark, as it would for another thread's.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use crossbeam_channel::{unbounded, Receiver, RecvTimeoutError, Sender};
+use hdrhistogram::Histogram;
+use zenoh::matching::MatchingListener;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::qos::CongestionControl;
+use zenoh::{Session, Wait};
+
+use super::wire::{self, Kind};
+use crate::port::PortType;
+use crate::runtime::LinkBuffer;
+use crate::time::Time;
+use crate::transport::{Inbound, NetworkError, Outbound, Topic, TransportError};
+
+/// Widths up to this travel inline in the consumer's queue, so queueing a sample never allocates.
+const INLINE: usize = 16;
+/// How often a consumer waiting for a watermark re-checks the abort flag and its producer's presence.
+const POLL: Duration = Duration::from_millis(20);
+/// Malformed payloads logged one by one on a link before only every thousandth is.
+const LOGGED_MALFORMED: u64 = 3;
+
+/// Nanoseconds since the UNIX epoch on this machine's clock.
+pub fn unix_now_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// The publishing side of one output, shared by its [`ZenohOutbound`] and the host, which declares
+/// the zenoh publisher at start, once the clock (and so the congestion policy) is known.
+pub struct TopicOut {
+    pub topic: Topic,
+    publisher: OnceLock<Publisher<'static>>,
+    listener: OnceLock<MatchingListener<()>>,
+    /// Some subscriber (another host, `myoflow echo`) listens.
+    matching: Arc<AtomicBool>,
+    sim: AtomicBool,
+    pub sent: AtomicU64,
+    pub failed: AtomicU64,
+}
+
+impl TopicOut {
+    pub fn new(topic: Topic) -> Arc<TopicOut> {
+        Arc::new(TopicOut {
+            topic,
+            publisher: OnceLock::new(),
+            listener: OnceLock::new(),
+            matching: Arc::new(AtomicBool::new(false)),
+            sim: AtomicBool::new(false),
+            sent: AtomicU64::new(0),
+            failed: AtomicU64::new(0),
+        })
+    }
+
+    /// Declares the zenoh publisher. In simulated time a full queue blocks (nothing may be lost, or
+    /// the run would not be deterministic); in wall-clock time it drops, so a tick never waits.
+    pub fn declare(&self, session: &Session, sim: bool, express: bool) -> Result<(), NetworkError> {
+        let declare_err = |e: zenoh::Error| NetworkError::Declare {
+            key: self.topic.key.clone(),
+            message: e.to_string(),
+        };
+        let publisher = session
+            .declare_publisher(self.topic.key.clone())
+            .congestion_control(if sim {
+                CongestionControl::Block
+            } else {
+                CongestionControl::Drop
+            })
+            .express(express)
+            .wait()
+            .map_err(declare_err)?;
+        let flag = self.matching.clone();
+        let listener = publisher
+            .matching_listener()
+            .callback(move |s| flag.store(s.matching(), Ordering::Relaxed))
+            .wait()
+            .map_err(declare_err)?;
+        if let Ok(s) = publisher.matching_status().wait() {
+            self.matching.fetch_or(s.matching(), Ordering::Relaxed);
+        }
+        self.sim.store(sim, Ordering::Relaxed);
+        let _ = self.publisher.set(publisher);
+        let _ = self.listener.set(listener);
+        Ok(())
+    }
+
+    pub fn is_matched(&self) -> bool {
+        self.matching.load(Ordering::Relaxed)
+    }
+
+    fn put(&self, payload: Vec<u8>) -> bool {
+        let Some(p) = self.publisher.get() else {
+            return false;
+        };
+        match p.put(payload).wait() {
+            Ok(()) => true,
+            Err(e) => {
+                if self.failed.fetch_add(1, Ordering::Relaxed) == 0 {
+                    tracing::warn!(key = %self.topic.key, "zenoh refused a sample: {e}; further failures are counted in the run summary");
+                }
+                false
+            }
+        }
+    }
+}
+
+/// The producer end: numbers the output's samples and publishes them.
+pub struct ZenohOutbound {
+    out: Arc<TopicOut>,
+    seq: u64,
+    last_mark: Time,
+    ended: bool,
+}
+
+impl ZenohOutbound {
+    pub fn new(out: Arc<TopicOut>) -> ZenohOutbound {
+        ZenohOutbound {
+            out,
+            seq: 0,
+            last_mark: Time::ZERO,
+            ended: false,
+        }
+    }
+    /// Publishing an output nobody reads (outside a link) is skipped.
+    fn wanted(&self) -> bool {
+        self.out.topic.linked || self.out.is_matched()
+    }
+    fn mark(&mut self, kind: Kind, t: Time) {
+        let mut buf = Vec::with_capacity(wire::HEADER_LEN);
+        wire::encode_mark(
+            &mut buf,
+            kind,
+            self.out.topic.ty.elem,
+            t,
+            self.seq,
+            unix_now_ns(),
+        );
+        self.out.put(buf);
+    }
+}
+
+impl Outbound for ZenohOutbound {
+    fn send(&mut self, t: Time, values: &[f64]) -> Result<(), TransportError> {
+        let seq = self.seq;
+        self.seq += 1;
+        if !self.wanted() {
+            return Ok(());
+        }
+        let sent = unix_now_ns();
+        // zenoh takes the payload by value: this buffer is the one allocation per sample.
+        let mut buf = Vec::with_capacity(wire::sample_len(values.len()));
+        wire::encode_sample(&mut buf, self.out.topic.ty.elem, t, seq, sent, values);
+        if self.out.put(buf) {
+            self.out.sent.fetch_add(1, Ordering::Relaxed);
+        }
+        // A network failure is counted and logged, never a reason to stop this host's graph.
+        Ok(())
+    }
+
+    fn watermark(&mut self, t: Time) {
+        if t == Time(u64::MAX) {
+            if !self.ended && self.wanted() {
+                self.mark(Kind::End, t);
+            }
+            self.ended = true;
+        } else if self.out.sim.load(Ordering::Relaxed) && t > self.last_mark && self.wanted() {
+            self.last_mark = t;
+            self.mark(Kind::Watermark, t);
+        }
+    }
+}
+
+/// What the consumer side of one cross-host link saw.
+#[derive(Clone, Debug)]
+pub struct LinkStats {
+    /// `producer.port → consumer.port`.
+    pub link: String,
+    pub key: String,
+    pub producer_host: String,
+    pub received: u64,
+    pub first_seq: Option<u64>,
+    pub last_seq: Option<u64>,
+    /// Samples missing between received sequence numbers.
+    pub gaps: u64,
+    /// Samples dropped because their sequence number and stamp were not after the previous one.
+    pub out_of_order: u64,
+    /// Times the sequence restarted with later stamps (the producer's host was restarted).
+    pub restarts: u64,
+    /// Payloads refused by the decoder.
+    pub malformed: u64,
+    /// From the producer's publish to the decoded sample queued here (same-machine clocks, or as good
+    /// as the hosts' clock synchronisation).
+    pub latency_ns: Histogram<u64>,
+    last_stamp: Option<Time>,
+}
+
+impl LinkStats {
+    pub fn new(link: &str, key: &str, producer_host: &str) -> LinkStats {
+        LinkStats {
+            link: link.into(),
+            key: key.into(),
+            producer_host: producer_host.into(),
+            received: 0,
+            first_seq: None,
+            last_seq: None,
+            gaps: 0,
+            out_of_order: 0,
+            restarts: 0,
+            malformed: 0,
+            latency_ns: Histogram::new_with_bounds(1, 60_000_000_000, 3)
+                .expect("valid histogram bounds"),
+            last_stamp: None,
+        }
+    }
+}
+
+enum Msg {
+    Sample {
+        t: Time,
+        len: u8,
+        inline: [f64; INLINE],
+    },
+    Wide {
+        t: Time,
+        values: Box<[f64]>,
+    },
+    Watermark(Time),
+    End,
+}
+
+/// Checks, counts and queues one payload (the subscriber callback's work, apart from zenoh).
+fn on_payload(payload: &[u8], ty: PortType, stats: &Mutex<LinkStats>, tx: &Sender<Msg>) {
+    let Ok(mut st) = stats.lock() else { return };
+    let frame = match wire::decode(payload, Some(ty)) {
+        Ok(f) => f,
+        Err(e) => {
+            st.malformed += 1;
+            let n = st.malformed;
+            if n <= LOGGED_MALFORMED || n % 1000 == 0 {
+                tracing::warn!(link = %st.link, key = %st.key, "rejected a payload on `{}`: {e} (expected myoflow format v{} {ty}); {n} rejected so far", st.key, wire::VERSION);
+            }
+            return;
+        }
+    };
+    let msg = match frame.kind {
+        Kind::Sample => {
+            match st.last_seq {
+                Some(last) if frame.seq == last + 1 => {}
+                Some(last) if frame.seq > last + 1 => st.gaps += frame.seq - last - 1,
+                Some(_) if st.last_stamp.is_some_and(|s| frame.stamp > s) => st.restarts += 1,
+                Some(_) => {
+                    st.out_of_order += 1;
+                    return;
+                }
+                None => st.first_seq = Some(frame.seq),
+            }
+            st.last_seq = Some(frame.seq);
+            st.last_stamp = Some(frame.stamp);
+            st.received += 1;
+            let latency = unix_now_ns().saturating_sub(frame.sent_unix_ns);
+            st.latency_ns.saturating_record(latency.max(1));
+            if frame.width() <= INLINE {
+                let mut inline = [0.0; INLINE];
+                frame.copy_values(&mut inline[..frame.width()]);
+                Msg::Sample {
+                    t: frame.stamp,
+                    len: frame.width() as u8,
+                    inline,
+                }
+            } else {
+                Msg::Wide {
+                    t: frame.stamp,
+                    values: frame.values().collect(),
+                }
+            }
+        }
+        Kind::Watermark => Msg::Watermark(frame.stamp),
+        Kind::End => Msg::End,
+    };
+    drop(st);
+    let _ = tx.send(msg);
+}
+
+/// The consumer end of a link from another host.
+pub struct ZenohInbound {
+    rx: Receiver<Msg>,
+    watermark: Time,
+    closed: bool,
+    /// Whether the producer's host is present (from its liveliness token).
+    producer_present: Arc<AtomicBool>,
+    link: String,
+    _subscriber: Subscriber<()>,
+}
+
+/// Subscribes to `topic` for the link named `link`; returns the inbound and the link's statistics.
+pub fn declare_inbound(
+    session: &Session,
+    topic: &Topic,
+    link: &str,
+    producer_host: &str,
+    producer_present: Arc<AtomicBool>,
+) -> Result<(ZenohInbound, Arc<Mutex<LinkStats>>), NetworkError> {
+    let stats = Arc::new(Mutex::new(LinkStats::new(link, &topic.key, producer_host)));
+    let (tx, rx) = unbounded();
+    let (st, ty) = (stats.clone(), topic.ty);
+    let subscriber = session
+        .declare_subscriber(topic.key.clone())
+        .callback(move |sample| on_payload(&sample.payload().to_bytes(), ty, &st, &tx))
+        .wait()
+        .map_err(|e| NetworkError::Declare {
+            key: topic.key.clone(),
+            message: e.to_string(),
+        })?;
+    let inbound = ZenohInbound {
+        rx,
+        watermark: Time::ZERO,
+        closed: false,
+        producer_present,
+        link: link.into(),
+        _subscriber: subscriber,
+    };
+    Ok((inbound, stats))
+}
+
+impl ZenohInbound {
+    fn accept(&mut self, msg: Msg, buf: &mut LinkBuffer) {
+        match msg {
+            Msg::Sample { t, len, inline } => {
+                buf.push(t, &inline[..len as usize]);
+                self.watermark = self.watermark.max(Time(t.0 + 1));
+            }
+            Msg::Wide { t, values } => {
+                buf.push(t, &values);
+                self.watermark = self.watermark.max(Time(t.0 + 1));
+            }
+            Msg::Watermark(t) => self.watermark = self.watermark.max(t),
+            Msg::End => self.closed = true,
+        }
+    }
+}
+
+impl Inbound for ZenohInbound {
+    fn sync(
+        &mut self,
+        buf: &mut LinkBuffer,
+        until: Time,
+        wait: bool,
+        abort: &AtomicBool,
+    ) -> Result<(), TransportError> {
+        while let Ok(msg) = self.rx.try_recv() {
+            self.accept(msg, buf);
+        }
+        while wait && !self.closed && self.watermark < until {
+            match self.rx.recv_timeout(POLL) {
+                Ok(msg) => self.accept(msg, buf),
+                Err(RecvTimeoutError::Timeout) => {
+                    if abort.load(Ordering::Relaxed) {
+                        return Err(TransportError::Aborted);
+                    }
+                    if !self.producer_present.load(Ordering::Relaxed) {
+                        tracing::warn!(link = %self.link, "the producer's host is gone; this link stops waiting for it and its input goes stale");
+                        self.closed = true;
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => self.closed = true,
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::port::ElemType;
+
+    const F64_1: PortType = PortType {
+        elem: ElemType::F64,
+        width: 1,
+    };
+
+    fn payload(stamp_ms: u64, seq: u64, v: f64) -> Vec<u8> {
+        let mut b = Vec::new();
+        wire::encode_sample(
+            &mut b,
+            ElemType::F64,
+            Time(stamp_ms * 1_000_000),
+            seq,
+            unix_now_ns(),
+            &[v],
+        );
+        b
+    }
+
+    /// Feeds payloads through the callback's logic and the inbound's queue into a link buffer.
+    fn feed(payloads: &[Vec<u8>]) -> (LinkStats, Vec<Time>) {
+        let stats = Mutex::new(LinkStats::new("a.out → b.in", "myoflow/g/a/out", "a"));
+        let (tx, rx) = unbounded();
+        for p in payloads {
+            on_payload(p, F64_1, &stats, &tx);
+        }
+        let mut times = Vec::new();
+        while let Ok(Msg::Sample { t, .. }) = rx.try_recv() {
+            times.push(t);
+        }
+        (stats.into_inner().unwrap(), times)
+    }
+
+    #[test]
+    fn gaps_duplicates_and_restarts_are_told_apart() {
+        let (st, times) = feed(&[
+            payload(0, 0, 1.0),
+            payload(5, 1, 2.0),
+            payload(5, 1, 2.0),   // duplicate: dropped
+            payload(20, 4, 3.0),  // samples 2 and 3 lost
+            payload(10, 2, 9.0),  // late and older: dropped
+            payload(900, 0, 4.0), // the producer's host restarted: numbering starts over, later stamps
+            payload(905, 1, 5.0),
+        ]);
+        assert_eq!(
+            (st.received, st.gaps, st.out_of_order, st.restarts),
+            (5, 2, 2, 1)
+        );
+        assert_eq!((st.first_seq, st.last_seq), (Some(0), Some(1)));
+        let ms: Vec<u64> = times.iter().map(|t| t.0 / 1_000_000).collect();
+        assert_eq!(ms, vec![0, 5, 20, 900, 905]);
+        assert_eq!(st.latency_ns.len(), 5);
+    }
+
+    #[test]
+    fn a_consumer_joining_late_counts_no_gap_before_its_first_sample() {
+        let (st, _) = feed(&[payload(500, 100, 1.0), payload(505, 101, 1.0)]);
+        assert_eq!((st.first_seq, st.gaps), (Some(100), 0));
+    }
+
+    #[test]
+    fn malformed_payloads_are_counted_and_never_queued() {
+        let mut wrong_width = Vec::new();
+        wire::encode_sample(&mut wrong_width, ElemType::F64, Time(0), 0, 0, &[1.0, 2.0]);
+        let mut wrong_version = payload(0, 0, 1.0);
+        wrong_version[4] = 9;
+        let (st, times) = feed(&[
+            b"hello".to_vec(),
+            wrong_width,
+            wrong_version,
+            payload(1, 0, 1.0),
+        ]);
+        assert_eq!((st.malformed, st.received), (3, 1));
+        assert_eq!(times, vec![Time(1_000_000)]);
+    }
+}
