@@ -20,6 +20,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<math::sum::Sum>()?;
     reg.register::<source::signal::SignalGenerator>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
+    reg.register::<source::csv_replay::CsvReplay>()?;
     Ok(())
 }
 

@@ -1,3 +1,4 @@
 //! Sources: components with no inputs that bring signals into a graph (test signals, recorded files).
 
+pub mod csv_replay;
 pub mod signal;

@@ -1,0 +1,281 @@
+//! `source.csv_replay`: plays back named columns of a CSV file against its time column.
+
+use std::path::{Path, PathBuf};
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext, Time,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Replays a recorded file: at each tick it publishes the row whose time is the latest at or before the
+/// tick's time (zero-order hold between rows), the chosen `columns` in the order given.
+///
+/// Ports: `out` (f64 × `columns.len()`, the file's units). No inputs.
+///
+/// Choices:
+/// - The whole file is read and checked when the component is built, so `step` does no I/O and a bad
+///   file stops the graph before it starts, with the line at fault: a missing file, a missing column,
+///   a cell that is not a finite number, a time that is negative or not strictly after the previous
+///   row's, a row with the wrong number of fields, a file without rows.
+/// - The time column is in seconds on the graph timeline (0 = graph start), rounded to whole
+///   nanoseconds; a file written by `sink.csv_recorder` replays bit for bit. Samples are stamped with
+///   the tick time, not the row time.
+/// - Before the first row's time nothing is published.
+/// - After the last row, `at_end = "hold"` (default) keeps publishing it at every tick;
+///   `at_end = "stop_publishing"` publishes it once, at the first tick at or after its time, and then
+///   nothing more (consumers keep the last value and can see it age through `max_age`).
+/// - Rows that fall between two ticks are skipped; put a `mean` or `window` link downstream of a
+///   faster replay instead if every row matters.
+/// - `columns` is required (the ports are declared from params alone, before the file is read).
+pub struct CsvReplay {
+    table: RecordedTable,
+    at_end: AtEnd,
+    /// Rows with time ≤ the last tick's time.
+    passed: usize,
+    last_published: bool,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CsvReplayParams {
+    /// The file to read, relative to the graph file's directory.
+    pub path: PathBuf,
+    /// The column with the row times, in seconds.
+    #[serde(default = "time_s")]
+    pub time_column: String,
+    /// The columns to play, in output channel order.
+    pub columns: Vec<String>,
+    /// What happens after the last row: `hold` it, or `stop_publishing`.
+    #[serde(default)]
+    pub at_end: AtEnd,
+}
+
+/// Behaviour after the last row.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AtEnd {
+    #[default]
+    Hold,
+    StopPublishing,
+}
+
+fn time_s() -> String {
+    "time_s".into()
+}
+
+/// Why a CSV file cannot be replayed. Lines are counted from 1, the header being line 1.
+#[derive(Debug, Error)]
+pub enum CsvFileError {
+    #[error("cannot open `{path}`: {source}")]
+    Open {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("`{path}` has no column `{column}` (named in `{param}`); its columns are {available}")]
+    MissingColumn {
+        path: PathBuf,
+        column: String,
+        param: &'static str,
+        available: String,
+    },
+    #[error("`{path}` line {line}, column `{column}`: `{text}` is not a finite number")]
+    BadNumber {
+        path: PathBuf,
+        line: u64,
+        column: String,
+        text: String,
+    },
+    #[error("`{path}` line {line}: time {time_s} s is negative; the graph timeline starts at 0")]
+    NegativeTime {
+        path: PathBuf,
+        line: u64,
+        time_s: f64,
+    },
+    #[error(
+        "`{path}` line {line}: time {time_s} s is not after the previous row's {previous_s} s; \
+         rows must be in strictly increasing time"
+    )]
+    NonMonotonicTime {
+        path: PathBuf,
+        line: u64,
+        time_s: f64,
+        previous_s: f64,
+    },
+    #[error("`{path}` has no data rows")]
+    NoRows { path: PathBuf },
+    #[error("`{path}`: {source}")]
+    Csv {
+        path: PathBuf,
+        #[source]
+        source: csv::Error,
+    },
+}
+
+impl From<CsvFileError> for BuildError {
+    fn from(e: CsvFileError) -> BuildError {
+        match e {
+            CsvFileError::Open { path, source } => BuildError::Io { path, source },
+            other => BuildError::Invalid(other.to_string()),
+        }
+    }
+}
+
+/// Rows of a CSV file: strictly increasing times and the chosen columns, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedTable {
+    pub times: Vec<Time>,
+    pub width: usize,
+    pub values: Vec<f64>,
+}
+
+impl RecordedTable {
+    pub fn row(&self, k: usize) -> &[f64] {
+        &self.values[k * self.width..(k + 1) * self.width]
+    }
+
+    /// Reads `path`, keeping `time_column` and `columns` (by header name), checking every cell.
+    pub fn load(
+        path: &Path,
+        time_column: &str,
+        columns: &[String],
+    ) -> Result<RecordedTable, CsvFileError> {
+        let file = std::fs::File::open(path).map_err(|source| CsvFileError::Open {
+            path: path.into(),
+            source,
+        })?;
+        let csv_error = |source| CsvFileError::Csv {
+            path: path.into(),
+            source,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(file);
+        let header = reader.headers().map_err(csv_error)?.clone();
+        let find = |name: &str, param: &'static str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| CsvFileError::MissingColumn {
+                    path: path.into(),
+                    column: name.into(),
+                    param,
+                    available: header
+                        .iter()
+                        .map(|h| format!("`{h}`"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+        };
+        let time_index = find(time_column, "time_column")?;
+        let indices = columns
+            .iter()
+            .map(|c| find(c, "columns"))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut table = RecordedTable {
+            times: Vec::new(),
+            width: columns.len(),
+            values: Vec::new(),
+        };
+        for record in reader.records() {
+            let record = record.map_err(csv_error)?;
+            let line = record.position().map_or(0, |p| p.line());
+            let number = |index: usize| {
+                let text = record.get(index).unwrap_or("");
+                match text.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(CsvFileError::BadNumber {
+                        path: path.into(),
+                        line,
+                        column: header.get(index).unwrap_or("").into(),
+                        text: text.into(),
+                    }),
+                }
+            };
+            let time_s = number(time_index)?;
+            if time_s < 0.0 {
+                return Err(CsvFileError::NegativeTime {
+                    path: path.into(),
+                    line,
+                    time_s,
+                });
+            }
+            let time = Time::from_secs_f64(time_s);
+            if let Some(&previous) = table.times.last() {
+                if time <= previous {
+                    return Err(CsvFileError::NonMonotonicTime {
+                        path: path.into(),
+                        line,
+                        time_s,
+                        previous_s: previous.as_nanos() as f64 / 1e9,
+                    });
+                }
+            }
+            table.times.push(time);
+            for &index in &indices {
+                table.values.push(number(index)?);
+            }
+        }
+        if table.times.is_empty() {
+            return Err(CsvFileError::NoRows { path: path.into() });
+        }
+        Ok(table)
+    }
+}
+
+impl ComponentKind for CsvReplay {
+    type Params = CsvReplayParams;
+    const KIND: &'static str = "source.csv_replay";
+    const DOC: &'static str =
+        "Plays named columns of a CSV file, holding the latest row at or before each tick.";
+
+    fn ports(p: &CsvReplayParams) -> Result<Ports, BuildError> {
+        if p.columns.is_empty() {
+            return Err(BuildError::param(
+                "columns",
+                "must name at least one column",
+            ));
+        }
+        Ok(Ports::new().output(
+            "out",
+            p.columns.len(),
+            "the chosen columns of the current row",
+        ))
+    }
+
+    fn build(p: CsvReplayParams, env: &BuildEnv) -> Result<Self, BuildError> {
+        Self::ports(&p)?;
+        let table = RecordedTable::load(&env.resolve(&p.path), &p.time_column, &p.columns)?;
+        Ok(CsvReplay {
+            table,
+            at_end: p.at_end,
+            passed: 0,
+            last_published: false,
+        })
+    }
+}
+
+impl Component for CsvReplay {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        let now = ctx.now();
+        let rows = self.table.times.len();
+        while self.passed < rows && self.table.times[self.passed] <= now {
+            self.passed += 1;
+        }
+        let stopped = self.at_end == AtEnd::StopPublishing && self.last_published;
+        if self.passed == 0 || stopped {
+            ctx.skip_output(0);
+            return Ok(());
+        }
+        let row = self.passed - 1;
+        ctx.set_output(0, self.table.row(row));
+        self.last_published = row + 1 == rows;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[path = "csv_replay_tests.rs"]
+mod tests;
