@@ -1,0 +1,76 @@
+//! The `myoflow` command line as a user meets it.
+
+use std::process::{Command, Output};
+
+fn myoflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_myoflow")).args(args).output().expect("myoflow runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn run_prints_a_per_component_summary() {
+    let o = myoflow(&["run", "graphs/demo.toml", "--duration", "1 s"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("graph `demo`: 1.000 s simulated"), "{out}");
+    assert!(out.contains("step mean") && out.contains("envelope") && out.contains("400 Hz"), "{out}");
+}
+
+#[test]
+fn check_reports_errors_with_file_and_line_and_fails() {
+    let dir = std::env::temp_dir().join(format!("myoflow-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[graph]\nname = \"bad\"\n[components.a]\nkind = \"filter.butterworth\"\nrate = \"1 kHz\"\nparams = { order = 2, cutof_hz = 5.0 }\ninputs = { in = \"nowhere.out\" }\n").unwrap();
+    let o = myoflow(&["check", "graphs/demo.toml", bad.to_str().unwrap()]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!o.status.success());
+    assert!(stdout(&o).contains("graphs/demo.toml: ok"), "{}", stdout(&o));
+    let err = stderr(&o);
+    assert!(err.contains("bad.toml:6:"), "{err}");
+    assert!(err.contains("unknown field `cutof_hz`"), "{err}");
+    assert!(err.contains("1 of 2 graph(s) failed validation"), "{err}");
+}
+
+#[test]
+fn graph_prints_dot_with_rates_and_resamplers() {
+    let o = myoflow(&["graph", "graphs/demo.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dot = stdout(&o);
+    assert!(dot.starts_with("digraph \"demo\""), "{dot}");
+    assert!(dot.contains("tracker_lp|filter.butterworth|30 Hz"), "{dot}");
+    assert!(dot.contains("linear\\nmax_age 100 ms"), "{dot}");
+    assert!(dot.contains("mean (default)"), "{dot}");
+}
+
+#[test]
+fn list_and_describe_show_the_registry() {
+    let o = myoflow(&["list"]);
+    assert!(stdout(&o).contains("filter.butterworth"), "{}", stdout(&o));
+    let o = myoflow(&["describe", "math.gain"]);
+    let text = stdout(&o);
+    assert!(text.contains("channels") && text.contains("default 1"), "{text}");
+    assert!(text.contains("in   in") && text.contains("f64[1]"), "{text}");
+    let o = myoflow(&["describe", "filter.butterwort"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("did you mean filter.butterworth"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_simulated_run_without_any_duration_is_refused() {
+    let dir = std::env::temp_dir().join(format!("myoflow-cli-nodur-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let g = dir.join("g.toml");
+    std::fs::write(&g, "[graph]\nname = \"g\"\n[components.s]\nkind = \"source.signal\"\nrate = \"1 kHz\"\nparams = { waveform = \"ramp\" }\n").unwrap();
+    let o = myoflow(&["run", g.to_str().unwrap()]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("pass --duration"), "{}", stderr(&o));
+}
