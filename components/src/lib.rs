@@ -7,6 +7,7 @@ pub mod kinematics;
 pub mod math;
 pub mod sink;
 pub mod source;
+pub mod subject;
 
 use myoflow_engine::{Registry, RegistryError};
 
@@ -19,6 +20,9 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::moving_variance::MovingVariance>()?;
     reg.register::<math::sum::Sum>()?;
     reg.register::<source::signal::SignalGenerator>()?;
+    reg.register::<source::simulated_arm_subject::SimulatedArmSubject>()?;
+    reg.register::<filter::emg_normalize::EmgNormalize>()?;
+    reg.register::<filter::inverse_log::InverseLog>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
     Ok(())

@@ -2,6 +2,8 @@
 //! (`filter.butterworth`, `filter.rectifier`, `filter.moving_rms`, `filter.moving_variance`).
 
 pub mod butterworth;
+pub mod emg_normalize;
+pub mod inverse_log;
 pub mod moving_rms;
 pub mod moving_variance;
 pub mod rectifier;

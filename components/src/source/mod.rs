@@ -2,3 +2,4 @@
 
 pub mod csv_replay;
 pub mod signal;
+pub mod simulated_arm_subject;

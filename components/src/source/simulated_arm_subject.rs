@@ -1,0 +1,239 @@
+//! `source.simulated_arm_subject`: a seated person reaching and grasping, with four surface EMG channels,
+//! an upper-arm position tracker and camera markers — the stand-in for the paper's subject.
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, Rate, StepContext,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::planar_arm::ArmGeometry;
+use crate::subject::body::BodyParams;
+use crate::subject::muscles::{Activation, EmgParams, MuscleParams};
+use crate::subject::protocol::{Protocol, ProtocolParams, Session};
+
+/// A simulated subject performing a session of [`crate::subject::protocol`] with the right arm of
+/// [`crate::kinematics`]'s planar model; EMG from [`crate::subject::muscles`] driven by the torques of
+/// [`crate::subject::body`]. Seeded from the component seed and deterministic.
+///
+/// Ports (all outputs; every one but `tracker` published at every tick):
+/// - `emg` (f64 × 4, V): raw EMG of biceps, triceps, flexor and extensor carpi ulnaris, after the
+///   ×1000 pre-amplifier (the paper's Bagnoli-16 at 1 kHz).
+/// - `tracker` (f64 × 3, m): the upper-arm sensor at `tracker.distance_m` from the acromion, published
+///   at `tracker.rate_hz` (30 Hz, the Isotrak II) on the component's last tick at or before each
+///   tracker instant, with white Gaussian noise of `tracker.noise_m` per axis (the paper's ±2.4 mm
+///   static accuracy read as ±2σ); z is the table-top height `tracker.height_m`.
+/// - `joints` (f64 × 3, rad): the true q1, q2, q3 (the camera markers' angles, for identification and
+///   scoring).
+/// - `hand` (f64 × 2, m): the true hand point (x2, y2) of eq. 7.
+/// - `protocol` (f64 × 4): trial number (from 1; 0 outside trials), target (1–5), speed (1 slowest),
+///   phase (0 rest, 1 reach, 2 hold and grasp, 3 return, 4 MVC, 5 identification movement) — what the
+///   experimenter's log would say.
+///
+/// Choices: the motion is prescribed by the protocol and the EMG derived from it; the drive is computed
+/// from the torques `muscles.electromechanical_delay_s` ahead; activation starts at its first drive (no
+/// start-up transient). Run it at 1 kHz or faster than the tracker.
+pub struct SimulatedArmSubject {
+    arm: ArmGeometry,
+    body: BodyParams,
+    muscles: MuscleParams,
+    emg: EmgParams,
+    protocol_params: ProtocolParams,
+    protocol: Protocol,
+    tracker: TrackerParams,
+    tracker_rate: Rate,
+    next_tracker: u64,
+    activation: Option<Activation>,
+    cursor: usize,
+    lead_cursor: usize,
+    rng: ChaCha8Rng,
+}
+
+/// The position tracker.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerParams {
+    /// The sensor's distance from the acromion along the upper arm, m (before the elbow).
+    pub distance_m: f64,
+    pub rate_hz: u64,
+    /// Noise per axis (σ), m.
+    pub noise_m: f64,
+    pub height_m: f64,
+}
+
+impl Default for TrackerParams {
+    fn default() -> TrackerParams {
+        TrackerParams {
+            distance_m: 0.22,
+            rate_hz: 30,
+            noise_m: 0.0012,
+            height_m: 0.0,
+        }
+    }
+}
+
+#[derive(Debug, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SimulatedArmSubjectParams {
+    /// `teleop` (MVC, then every target at every speed) or `identification` (MVC, then elbow and
+    /// wrist flexion–extensions).
+    #[serde(default)]
+    pub session: Session,
+    #[serde(default)]
+    pub arm: ArmGeometry,
+    #[serde(default)]
+    pub tracker: TrackerParams,
+    #[serde(default)]
+    pub protocol: ProtocolParams,
+    #[serde(default)]
+    pub body: BodyParams,
+    #[serde(default)]
+    pub muscles: MuscleParams,
+    #[serde(default)]
+    pub emg: EmgParams,
+}
+
+impl SimulatedArmSubject {
+    /// When the session's last segment ends, s.
+    pub fn session_end_s(&self) -> f64 {
+        self.protocol.end_s
+    }
+}
+
+impl ComponentKind for SimulatedArmSubject {
+    type Params = SimulatedArmSubjectParams;
+    const KIND: &'static str = "source.simulated_arm_subject";
+    const DOC: &'static str =
+        "Simulated seated subject: reaches, grasps, identification movements; raw EMG, tracker, true joints.";
+
+    fn ports(p: &SimulatedArmSubjectParams) -> Result<Ports, BuildError> {
+        p.arm.check().map_err(|e| BuildError::param("arm", e))?;
+        p.muscles
+            .check()
+            .map_err(|e| BuildError::param("muscles", e))?;
+        let t = &p.tracker;
+        if t.rate_hz == 0 || !(t.noise_m >= 0.0) || !(t.distance_m > 0.0) {
+            return Err(BuildError::param(
+                "tracker",
+                "needs rate_hz > 0, noise_m ≥ 0 and distance_m > 0",
+            ));
+        }
+        if !(p.emg.noise_rms_v >= 0.0) || !p.emg.mvc_rms_v.iter().all(|v| *v > 0.0) {
+            return Err(BuildError::param("emg", "amplitudes must be positive"));
+        }
+        Ok(Ports::new()
+            .output("emg", 4, "raw EMG: biceps, triceps, FCU, ECU, V")
+            .output(
+                "tracker",
+                3,
+                "upper-arm tracker position (x, y, z), m, at the tracker's rate",
+            )
+            .output("joints", 3, "true shoulder, elbow, wrist angles, rad")
+            .output("hand", 2, "true hand point (x2, y2) of eq. 7, m")
+            .output("protocol", 4, "trial, target, speed, phase"))
+    }
+
+    fn build(p: SimulatedArmSubjectParams, env: &BuildEnv) -> Result<Self, BuildError> {
+        let tracker_rate = Rate::hz(p.tracker.rate_hz);
+        if tracker_rate.as_hz_f64() > env.rate.as_hz_f64() {
+            return Err(BuildError::param(
+                "tracker.rate_hz",
+                "must not be faster than the component's rate",
+            ));
+        }
+        let protocol = Protocol::new(p.session, &p.protocol, &p.arm, env.seed)
+            .map_err(|e| BuildError::param("protocol", e))?;
+        Ok(SimulatedArmSubject {
+            arm: p.arm,
+            body: p.body,
+            muscles: p.muscles,
+            emg: p.emg,
+            protocol_params: p.protocol,
+            protocol,
+            tracker: p.tracker,
+            tracker_rate,
+            next_tracker: 0,
+            activation: None,
+            cursor: 0,
+            lead_cursor: 0,
+            // A stream of its own, so the protocol's draws and the noise never share numbers.
+            rng: ChaCha8Rng::seed_from_u64(env.seed ^ 0x5eed_e3c9_0000_0001),
+        })
+    }
+}
+
+impl Component for SimulatedArmSubject {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        let now = ctx.now();
+        let t = now.as_secs_f64();
+        let dt = ctx.dt();
+        let seg = *self.protocol.find(t, &mut self.cursor);
+        let state = seg.state(&self.arm, t);
+
+        let lead = t + self.muscles.electromechanical_delay_s;
+        let ahead = *self.protocol.find(lead, &mut self.lead_cursor);
+        let torque = self
+            .body
+            .muscle_torques(&self.arm, &ahead.state(&self.arm, lead));
+        let mut drive = self.muscles.drives(torque);
+        let effort = ahead.effort(lead, &self.protocol_params);
+        for (d, e) in drive.iter_mut().zip(effort) {
+            *d = (*d + e).min(1.0);
+        }
+        let times = self.muscles.activation_time_s;
+        let act = self
+            .activation
+            .get_or_insert_with(|| Activation::new(drive, times));
+        act.step(drive, dt);
+        let a = act.a;
+
+        let out = ctx.output(0);
+        for i in 0..4 {
+            let n: f64 = StandardNormal.sample(&mut self.rng);
+            let w: f64 = StandardNormal.sample(&mut self.rng);
+            out[i] = self.emg.mvc_rms_v[i] * a[i] * n + self.emg.noise_rms_v * w;
+        }
+
+        let tracker_at = self.tracker_rate.tick_time(self.next_tracker);
+        if tracker_at >= now && tracker_at < now + ctx.rate().period() {
+            self.next_tracker += 1;
+            let p = self
+                .arm
+                .upper_arm_point(state.q[0], self.tracker.distance_m);
+            let mut noise = [0.0; 3];
+            for v in &mut noise {
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                *v = self.tracker.noise_m * z;
+            }
+            ctx.set_output(
+                1,
+                &[
+                    p[0] + noise[0],
+                    p[1] + noise[1],
+                    self.tracker.height_m + noise[2],
+                ],
+            );
+        } else {
+            ctx.skip_output(1);
+        }
+        ctx.set_output(2, &state.q);
+        ctx.set_output(3, &self.arm.wrist(state.q[0], state.q[1]));
+        ctx.set_output(
+            4,
+            &[
+                seg.trial as f64,
+                seg.target as f64,
+                seg.speed as f64,
+                seg.phase as u8 as f64,
+            ],
+        );
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[path = "simulated_arm_subject_tests.rs"]
+mod tests;
