@@ -19,6 +19,7 @@ use thiserror::Error;
 ///   file stops the graph before it starts, with the line at fault: a missing file, a missing column,
 ///   a cell that is not a finite number, a time that is negative or not strictly after the previous
 ///   row's, a row with the wrong number of fields, a file without rows.
+/// - Columns are found by header name; spaces around names and cells are ignored.
 /// - The time column is in seconds on the graph timeline (0 = graph start), rounded to whole
 ///   nanoseconds; a file written by `sink.csv_recorder` replays bit for bit. Samples are stamped with
 ///   the tick time, not the row time.
