@@ -297,6 +297,8 @@ pub struct ZenohInbound {
     rx: Receiver<Msg>,
     watermark: Time,
     closed: bool,
+    /// A simulated-time sample stamped after the tick being read.
+    pending: Option<Msg>,
     /// Whether the producer's host is present (from its liveliness token).
     producer_present: Arc<AtomicBool>,
     link: String,
@@ -326,6 +328,7 @@ pub fn declare_inbound(
         rx,
         watermark: Time::ZERO,
         closed: false,
+        pending: None,
         producer_present,
         link: link.into(),
         _subscriber: subscriber,
@@ -334,7 +337,20 @@ pub fn declare_inbound(
 }
 
 impl ZenohInbound {
-    fn accept(&mut self, msg: Msg, buf: &mut LinkBuffer) {
+    /// Moves `msg` into `buf`, unless it is a sample at or after `until` in simulated time: that one
+    /// waits in `pending` for the consumer tick it belongs to. (A simulated-time producer may run far
+    /// ahead; delivering its future samples now would overwrite the ring before they are read.)
+    fn accept(&mut self, msg: Msg, buf: &mut LinkBuffer, until: Time, wait: bool) {
+        let stamp = match &msg {
+            Msg::Sample { t, .. } | Msg::Wide { t, .. } => Some(*t),
+            _ => None,
+        };
+        if let Some(t) = stamp.filter(|t| wait && *t >= until) {
+            // Every sample before it has arrived.
+            self.watermark = self.watermark.max(t);
+            self.pending = Some(msg);
+            return;
+        }
         match msg {
             Msg::Sample { t, len, inline } => {
                 buf.push(t, &inline[..len as usize]);
@@ -358,12 +374,15 @@ impl Inbound for ZenohInbound {
         wait: bool,
         abort: &AtomicBool,
     ) -> Result<(), TransportError> {
-        while let Ok(msg) = self.rx.try_recv() {
-            self.accept(msg, buf);
+        while let Some(msg) = self.pending.take().or_else(|| self.rx.try_recv().ok()) {
+            self.accept(msg, buf, until, wait);
+            if self.pending.is_some() {
+                return Ok(());
+            }
         }
         while wait && !self.closed && self.watermark < until {
             match self.rx.recv_timeout(POLL) {
-                Ok(msg) => self.accept(msg, buf),
+                Ok(msg) => self.accept(msg, buf, until, wait),
                 Err(RecvTimeoutError::Timeout) => {
                     if abort.load(Ordering::Relaxed) {
                         return Err(TransportError::Aborted);

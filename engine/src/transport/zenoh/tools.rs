@@ -5,7 +5,8 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 use zenoh::pubsub::Subscriber;
-use zenoh::{Session, Wait};
+pub use zenoh::Session;
+use zenoh::Wait;
 
 use super::config::{tool_config, Endpoints};
 use super::wire::{self, Frame, WireError};
@@ -105,4 +106,10 @@ pub fn topics(
     all.sort_by(|a, b| a.key.cmp(&b.key));
     all.dedup_by(|a, b| a.key == b.key);
     Ok(all)
+}
+
+/// How many zenoh peers and routers `session` is connected to.
+pub fn peers(session: &Session) -> usize {
+    let info = session.info();
+    info.peers_zid().wait().count() + info.routers_zid().wait().count()
 }

@@ -1,0 +1,74 @@
+//! `myoflow topics`: lists the topics the running hosts of split graphs publish.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use myoflow_engine::transport::zenoh::{tools, Endpoints};
+use myoflow_engine::Span;
+
+/// How a tool joins the zenoh network of running hosts.
+#[derive(Debug, Args)]
+pub struct NetArgs {
+    /// A zenoh endpoint to connect to: a host's `listen` endpoint or a zenoh router, e.g.
+    /// `tcp/127.0.0.1:7447`. Repeatable. Without any, zenoh scouts the LAN by multicast.
+    #[arg(long = "connect", short = 'e', value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// A zenoh endpoint to listen on. Repeatable.
+    #[arg(long = "listen", short = 'l', value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// A zenoh configuration file (JSON5), e.g. for TLS.
+    #[arg(long = "zenoh-config", value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+impl NetArgs {
+    pub fn endpoints(&self) -> Endpoints {
+        Endpoints {
+            listen: self.listen.clone(),
+            connect: self.connect.clone(),
+            config: self.config.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct TopicsArgs {
+    #[command(flatten)]
+    pub net: NetArgs,
+    /// Only this graph's topics.
+    #[arg(long = "graph-name", value_name = "NAME")]
+    pub graph: Option<String>,
+    /// How long to wait for the hosts' answers.
+    #[arg(long, default_value = "2 s", value_name = "SPAN")]
+    pub wait: Span,
+}
+
+pub fn topics(args: TopicsArgs) -> anyhow::Result<()> {
+    let session = tools::open(&args.net.endpoints())?;
+    // Let the session reach its peers before asking them.
+    let deadline = Instant::now() + args.wait.as_std();
+    while Instant::now() < deadline && tools::peers(&session) == 0 {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let left = deadline.saturating_duration_since(Instant::now());
+    let list = tools::topics(
+        &session,
+        args.graph.as_deref(),
+        left.max(Duration::from_millis(500)),
+    )?;
+    if list.is_empty() {
+        anyhow::bail!("no myoflow topics found: is a graph running with `myoflow run GRAPH --host NAME`, and reachable through --connect?");
+    }
+    println!("{:<48} {:<10} {:>10} {:<10}", "key", "type", "rate", "host");
+    for t in &list {
+        println!(
+            "{:<48} {:<10} {:>10} {:<10}",
+            t.key,
+            t.ty,
+            format!("{} Hz", t.rate_hz),
+            t.host
+        );
+    }
+    Ok(())
+}
