@@ -91,9 +91,16 @@ pub enum BuildError {
     },
     #[error("{0}")]
     Invalid(String),
+    /// A typed error from the component's own domain (a data file, a model), kept as the source.
+    #[error(transparent)]
+    Source(Box<dyn std::error::Error + Send + Sync>),
 }
 
 impl BuildError {
+    /// Wraps a component's own typed error, keeping it inspectable (`downcast_ref`).
+    pub fn source(e: impl std::error::Error + Send + Sync + 'static) -> BuildError {
+        BuildError::Source(Box::new(e))
+    }
     pub fn param(param: &str, reason: impl std::fmt::Display) -> BuildError {
         BuildError::InvalidParam {
             param: param.into(),

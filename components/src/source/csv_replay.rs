@@ -119,7 +119,7 @@ impl From<CsvFileError> for BuildError {
     fn from(e: CsvFileError) -> BuildError {
         match e {
             CsvFileError::Open { path, source } => BuildError::Io { path, source },
-            other => BuildError::Invalid(other.to_string()),
+            other => BuildError::source(other),
         }
     }
 }
