@@ -4,10 +4,12 @@ use myoflow_engine::Plan;
 
 /// Validates every graph, reporting all errors before failing.
 pub fn check(graphs: &[PathBuf]) -> anyhow::Result<()> {
-    let registry = super::registry();
     let mut failed = 0;
     for path in graphs {
-        match super::load(path, &registry).and_then(|g| Ok(Plan::from_graph(&g).map(|p| (g, p))?)) {
+        // A registry per graph: plugins one graph loads are not visible to the next.
+        let mut registry = super::registry();
+        let loaded = super::load_with_plugins(path, &mut registry).map(|(g, _plugins)| g);
+        match loaded.and_then(|g| Ok(Plan::from_graph(&g).map(|p| (g, p))?)) {
             Ok((g, p)) => println!(
                 "{}: ok ({} components, {} links, {} scheduler thread{})",
                 path.display(),

@@ -1,8 +1,8 @@
 use myoflow_engine::KindEntry;
 use serde_json::Value;
 
-pub fn describe(kind: &str) -> anyhow::Result<()> {
-    let registry = super::registry();
+pub fn describe(kind: &str, plugins: &super::PluginArgs) -> anyhow::Result<()> {
+    let (registry, _loaded) = super::registry_with(plugins)?;
     let Some(entry) = registry.get(kind) else {
         let similar = registry.similar(kind);
         let hint = if similar.is_empty() {

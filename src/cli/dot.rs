@@ -40,8 +40,8 @@ pub fn to_dot(graph: &Graph, plan: &Plan) -> String {
 }
 
 pub fn print(path: &Path) -> anyhow::Result<()> {
-    let registry = super::registry();
-    let graph = super::load(path, &registry)?;
+    let mut registry = super::registry();
+    let (graph, _plugins) = super::load_with_plugins(path, &mut registry)?;
     let plan = Plan::from_graph(&graph)?;
     print!("{}", to_dot(&graph, &plan));
     Ok(())

@@ -32,10 +32,14 @@ pub enum Command {
     },
     /// Print a graph as Graphviz DOT, with each component's rate and the resampler on every link.
     Graph { graph: PathBuf },
-    /// List the component kinds available.
-    List,
+    /// List the component kinds available (built-in, and from the plugins named).
+    List(PluginArgs),
     /// Describe one kind: its ports and params with defaults.
-    Describe { kind: String },
+    Describe {
+        kind: String,
+        #[command(flatten)]
+        plugins: PluginArgs,
+    },
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -43,20 +47,55 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Check { graphs } => check::check(&graphs),
         Command::Graph { graph } => dot::print(&graph),
-        Command::List => list::list(),
-        Command::Describe { kind } => describe::describe(&kind),
+        Command::List(plugins) => list::list(&plugins),
+        Command::Describe { kind, plugins } => describe::describe(&kind, &plugins),
     }
+}
+
+/// Plugin libraries to load for `list` and `describe`.
+#[derive(Debug, clap::Args)]
+pub struct PluginArgs {
+    /// A plugin library: a path (`target/debug/libnotch.so`) or a name (`notch`, searched in
+    /// MYOFLOW_PLUGIN_PATH, then the workspace's target/release and target/debug). Repeatable.
+    #[arg(long = "plugin", value_name = "PATH|NAME")]
+    pub plugins: Vec<String>,
+    /// Also load the plugins named in this graph's `[plugins]` section.
+    #[arg(long, value_name = "GRAPH")]
+    pub graph: Option<PathBuf>,
+}
+
+/// The built-in registry plus the plugins `args` names. The plugins stay loaded while the registry
+/// (or a component built from it) lives.
+pub fn registry_with(
+    args: &PluginArgs,
+) -> anyhow::Result<(myoflow_engine::Registry, Vec<myoflow_engine::LoadedPlugin>)> {
+    use myoflow_engine::{load_plugin, PluginRef, PluginSearch};
+    let mut registry = registry();
+    let mut loaded = Vec::new();
+    let here = std::env::current_dir()?;
+    let search = PluginSearch::from_env(&here);
+    for arg in &args.plugins {
+        let file = search.resolve(&PluginRef::from_arg(arg), &here)?;
+        loaded.push(load_plugin(&file, &mut registry)?);
+    }
+    if let Some(graph) = &args.graph {
+        let more = myoflow_engine::graph::load_graph_plugins(graph, &mut registry)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        loaded.extend(more);
+    }
+    Ok((registry, loaded))
+}
+
+/// Loads the plugins a graph names into `registry`, then validates the graph.
+pub fn load_with_plugins(
+    path: &std::path::Path,
+    registry: &mut myoflow_engine::Registry,
+) -> anyhow::Result<(myoflow_engine::Graph, Vec<myoflow_engine::LoadedPlugin>)> {
+    myoflow_engine::graph::load_file_with_plugins(path, registry)
+        .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The registry `myoflow` works with: every built-in kind.
 pub fn registry() -> myoflow_engine::Registry {
     myoflow_components::builtin_registry()
-}
-
-/// Loads and validates a graph, turning its errors into one message.
-pub fn load(
-    path: &std::path::Path,
-    registry: &myoflow_engine::Registry,
-) -> anyhow::Result<myoflow_engine::Graph> {
-    myoflow_engine::load_file(path, registry).map_err(|e| anyhow::anyhow!("{e}"))
 }

@@ -20,8 +20,8 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    let registry = super::registry();
-    let graph = super::load(&args.graph, &registry)?;
+    let mut registry = super::registry();
+    let (graph, _plugins) = super::load_with_plugins(&args.graph, &mut registry)?;
     if args.duration.is_none() && graph.duration.is_none() && args.clock == ClockMode::Sim {
         anyhow::bail!(
             "{}: the graph sets no `duration` and a simulated run would never end; pass --duration \"10 s\"",
@@ -36,6 +36,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             clock: args.clock,
             duration: args.duration,
         })
+        // As text now: an error from a plugin component must not outlive the plugin's library.
+        .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("running {}", args.graph.display()))?;
     print!("{}", report.table());
     Ok(())

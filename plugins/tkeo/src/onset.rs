@@ -1,4 +1,4 @@
-//! `tkeo.onset`: Teager–Kaiser energy of one EMG channel, and the onsets of muscle activity in it.
+//! `tkeo.onset`: Teager–Kaiser energy of EMG channels, and the onsets of muscle activity in them.
 
 use myoflow_engine::schemars::JsonSchema;
 use myoflow_engine::serde::{Deserialize, Serialize};
@@ -6,7 +6,7 @@ use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
 };
 
-/// Detects muscle-activity onsets in one EMG channel from its Teager–Kaiser energy (Kaiser, ICASSP
+/// Detects muscle-activity onsets in each EMG channel from its Teager–Kaiser energy (Kaiser, ICASSP
 /// 1990; applied to EMG onset detection by Li, Zhou & Aruin, Ann. Biomed. Eng. 2007, and Solnik et
 /// al., Eur. J. Appl. Physiol. 2010), with a threshold learnt from a rest period at the start:
 ///
@@ -17,10 +17,11 @@ use myoflow_engine::{
 /// (4)  onset when e > T for M consecutive samples, outside the refractory period
 /// ```
 ///
-/// Ports: `in` (f64, the EMG in any unit u, best after a powerline notch and a high-pass); `energy`
-/// (f64, e of eq. (2), u²); `threshold` (f64, T of eq. (3), u², published once the baseline is over);
-/// `onset` (bool, true on the one tick an activation is declared); `active` (bool, true from a declared
-/// onset until the energy falls back to T or below).
+/// Ports, each of width `channels` (one muscle per channel, each with its own baseline and detector):
+/// `in` (f64, the EMG in any unit u, best after a powerline notch and a high-pass); `energy` (f64, e of
+/// eq. (2), u²); `threshold` (f64, T of eq. (3), u², published once the baseline is over); `onset`
+/// (bool, true on the one tick an activation is declared); `active` (bool, true from a declared onset
+/// until the energy falls back to T or below).
 ///
 /// Choices the papers leave open, and what this component does:
 /// - **Causality.** ψ[n] needs x[n+1], so at tick n the component computes ψ[n−1]: `energy` lags the
@@ -28,10 +29,11 @@ use myoflow_engine::{
 ///   at tick 2.
 /// - **Smoothing.** |ψ| is averaged over `smoothing_ms` (N = round(smoothing_ms·fs/1000), at least 1
 ///   sample). Until N values of ψ exist, `energy` is the mean of those that do (0 before the first).
-/// - **Baseline.** The first `baseline_ms` of the run (B ticks) must be rest. μ and σ (population
-///   standard deviation, divisor n) are taken over the values of e computed from a full window, i.e.
-///   ticks N+1 … B−1, so the baseline must be at least N+3 ticks long. T is fixed from tick B on;
-///   nothing is detected before.
+/// - **Baseline.** After `settle_ms` (S ticks, default 0: time for upstream filters' start-up
+///   transients to die out), the next `baseline_ms` (B ticks) must be rest. μ and σ (population
+///   standard deviation, divisor n) are taken over the values of e at ticks S … S+B−1 that were
+///   computed from a full window (tick N+1 on), so B must be at least N+3 ticks. T is fixed from tick
+///   S+B on; nothing is detected before.
 /// - **Minimum duration.** An onset is declared at the M-th consecutive tick with e > T
 ///   (M = round(min_duration_ms·fs/1000), at least 1): `onset` fires M−1 ticks after the first
 ///   supra-threshold sample, which keeps the detector causal.
@@ -39,14 +41,26 @@ use myoflow_engine::{
 ///   R = round(refractory_ms·fs/1000) ticks, supra-threshold energy is ignored (and does not count
 ///   towards M), so the tail of one contraction does not read as a new onset.
 pub struct TkeoOnset {
+    config: Config,
+    /// Ticks seen so far (the index n of the current sample).
+    n: u64,
+    channels: Vec<Detector>,
+}
+
+/// The params in ticks, shared by every channel.
+#[derive(Clone, Copy, Debug)]
+struct Config {
     h: f64,
+    settle_ticks: u64,
     baseline_ticks: u64,
     min_ticks: u64,
     refractory_ticks: u64,
+}
+
+/// One channel's state.
+struct Detector {
     /// x[n−2], x[n−1].
     previous: [f64; 2],
-    /// Ticks seen so far (the index n of the current sample).
-    n: u64,
     smoothing: Boxcar,
     baseline: RunningStats,
     threshold: Option<f64>,
@@ -60,10 +74,16 @@ pub struct TkeoOnset {
 #[serde(crate = "myoflow_engine::serde", deny_unknown_fields)]
 #[schemars(crate = "myoflow_engine::schemars")]
 pub struct TkeoOnsetParams {
+    /// Number of EMG channels, each detected on its own.
+    #[serde(default = "one")]
+    pub channels: usize,
     /// Length of the boxcar averaging |ψ|, in ms (eq. 2). 0 means no smoothing (one sample).
     #[serde(default = "twenty_ms")]
     pub smoothing_ms: f64,
-    /// The rest period at the start of the run the threshold is learnt from, in ms.
+    /// Time at the start of the run left out of the baseline (upstream filters settling), in ms.
+    #[serde(default)]
+    pub settle_ms: f64,
+    /// The rest period, after `settle_ms`, the threshold is learnt from, in ms.
     #[serde(default = "one_second")]
     pub baseline_ms: f64,
     /// h of eq. (3): how many baseline standard deviations above the baseline mean the threshold is.
@@ -77,6 +97,9 @@ pub struct TkeoOnsetParams {
     pub refractory_ms: f64,
 }
 
+fn one() -> usize {
+    1
+}
 fn twenty_ms() -> f64 {
     20.0
 }
@@ -184,15 +207,19 @@ impl ComponentKind for TkeoOnset {
         "Teager–Kaiser energy of an EMG channel; onsets above a baseline mean + h·std threshold, with minimum duration and refractory period.";
 
     fn ports(p: &TkeoOnsetParams) -> Result<Ports, BuildError> {
+        if p.channels == 0 {
+            return Err(BuildError::param("channels", "must be at least 1"));
+        }
         if !(p.threshold_sd.is_finite() && p.threshold_sd >= 0.0) {
             return Err(BuildError::param("threshold_sd", "must be 0 or more"));
         }
+        let c = p.channels;
         Ok(Ports::new()
-            .input("in", 1, "EMG, any unit u")
-            .output("energy", 1, "smoothed |Teager–Kaiser energy|, u²")
-            .output("threshold", 1, "baseline mean + h·std of energy, u²")
-            .bool_output("onset", 1, "true on the tick an onset is declared")
-            .bool_output("active", 1, "true while a detected activation lasts"))
+            .input("in", c, "EMG, any unit u")
+            .output("energy", c, "smoothed |Teager–Kaiser energy|, u²")
+            .output("threshold", c, "baseline mean + h·std of energy, u²")
+            .bool_output("onset", c, "true on the tick an onset is declared")
+            .bool_output("active", c, "true while a detected activation lasts"))
     }
 
     fn build(p: TkeoOnsetParams, env: &BuildEnv) -> Result<Self, BuildError> {
@@ -209,30 +236,86 @@ impl ComponentKind for TkeoOnset {
                 ),
             ));
         }
-        Ok(TkeoOnset {
+        let config = Config {
             h: p.threshold_sd,
+            settle_ticks: ticks("settle_ms", p.settle_ms, fs)?,
             baseline_ticks,
             min_ticks: ticks("min_duration_ms", p.min_duration_ms, fs)?.max(1),
             refractory_ticks: ticks("refractory_ms", p.refractory_ms, fs)?,
-            previous: [0.0; 2],
+        };
+        let channels = (0..p.channels)
+            .map(|_| Detector {
+                previous: [0.0; 2],
+                smoothing: Boxcar::new(smoothing as usize),
+                baseline: RunningStats::default(),
+                threshold: None,
+                run: 0,
+                active: false,
+                refractory_left: 0,
+            })
+            .collect();
+        Ok(TkeoOnset {
+            config,
             n: 0,
-            smoothing: Boxcar::new(smoothing as usize),
-            baseline: RunningStats::default(),
-            threshold: None,
-            run: 0,
-            active: false,
-            refractory_left: 0,
+            channels,
         })
     }
 }
 
-impl TkeoOnset {
+/// What one channel reports for one tick.
+struct Tick {
+    energy: f64,
+    /// `None` during the baseline.
+    threshold: Option<f64>,
+    onset: bool,
+    active: bool,
+}
+
+impl Detector {
+    /// Eqs. (1)–(4) for sample x[n].
+    fn step(&mut self, c: &Config, n: u64, x: f64) -> Tick {
+        if n >= 2 {
+            let [x_2, x_1] = self.previous;
+            // ψ[n−1], eq. (1), the newest one x[n] allows.
+            let psi = x_1 * x_1 - x_2 * x;
+            self.smoothing.push(psi.abs());
+        }
+        self.previous = [self.previous[1], x];
+        let energy = self.smoothing.mean();
+        let threshold = match self.threshold {
+            Some(t) => t,
+            None if n < c.settle_ticks + c.baseline_ticks => {
+                if n >= c.settle_ticks && self.smoothing.is_full() {
+                    self.baseline.push(energy);
+                }
+                return Tick {
+                    energy,
+                    threshold: None,
+                    onset: false,
+                    active: false,
+                };
+            }
+            None => {
+                let t = self.baseline.mean() + c.h * self.baseline.std(); // eq. (3)
+                self.threshold = Some(t);
+                t
+            }
+        };
+        let onset = self.detect(c, energy > threshold);
+        Tick {
+            energy,
+            threshold: Some(threshold),
+            onset,
+            active: self.active,
+        }
+    }
+
     /// Eq. (4) for one tick: whether an onset is declared now.
-    fn detect(&mut self, above: bool) -> bool {
+    fn detect(&mut self, c: &Config, above: bool) -> bool {
         if self.active {
             if !above {
                 self.active = false;
-                self.refractory_left = self.refractory_ticks;
+                self.refractory_left = c.refractory_ticks;
             }
             return false;
         }
@@ -242,7 +325,7 @@ impl TkeoOnset {
             return false;
         }
         self.run = if above { self.run + 1 } else { 0 };
-        if self.run >= self.min_ticks {
+        if self.run >= c.min_ticks {
             self.run = 0;
             self.active = true;
             return true;
@@ -253,40 +336,22 @@ impl TkeoOnset {
 
 impl Component for TkeoOnset {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        let x = ctx.input_scalar(0);
         let n = self.n;
         self.n += 1;
-        if n >= 2 {
-            let [x_2, x_1] = self.previous;
-            // ψ[n−1], eq. (1), the newest one x[n] allows.
-            let psi = x_1 * x_1 - x_2 * x;
-            self.smoothing.push(psi.abs());
+        let mut baseline_over = true;
+        for (ch, detector) in self.channels.iter_mut().enumerate() {
+            let tick = detector.step(&self.config, n, ctx.input(0)[ch]);
+            ctx.output(ENERGY)[ch] = tick.energy;
+            match tick.threshold {
+                Some(t) => ctx.output(THRESHOLD)[ch] = t,
+                None => baseline_over = false,
+            }
+            ctx.set_bool(ONSET, ch, tick.onset);
+            ctx.set_bool(ACTIVE, ch, tick.active);
         }
-        self.previous = [self.previous[1], x];
-        let energy = self.smoothing.mean();
-        ctx.set_scalar(ENERGY, energy);
-
-        let threshold = match self.threshold {
-            Some(t) => t,
-            None if n < self.baseline_ticks => {
-                if self.smoothing.is_full() {
-                    self.baseline.push(energy);
-                }
-                ctx.skip_output(THRESHOLD);
-                ctx.set_bool(ONSET, 0, false);
-                ctx.set_bool(ACTIVE, 0, false);
-                return Ok(());
-            }
-            None => {
-                let t = self.baseline.mean() + self.h * self.baseline.std(); // eq. (3)
-                self.threshold = Some(t);
-                t
-            }
-        };
-        ctx.set_scalar(THRESHOLD, threshold);
-        let onset = self.detect(energy > threshold);
-        ctx.set_bool(ONSET, 0, onset);
-        ctx.set_bool(ACTIVE, 0, self.active);
+        if !baseline_over {
+            ctx.skip_output(THRESHOLD);
+        }
         Ok(())
     }
 }

@@ -164,3 +164,41 @@ fn a_baseline_too_short_for_the_smoothing_is_refused() {
         "param `refractory_ms` must be a duration of 0 ms or more"
     );
 }
+
+#[test]
+fn each_channel_has_its_own_baseline_and_detector() {
+    let bursting = baseline_then(800, &[(501, 519)]);
+    let quiet = baseline_then(800, &[]);
+    let params = format!("channels = 2\n{DETECTOR}");
+    let mut h = Harness::from_toml::<TkeoOnset>(&params, fs()).unwrap();
+    for k in 0..800 {
+        // The quiet channel at twice the amplitude: four times the energy and the threshold.
+        h.feed(
+            "in",
+            fs().tick_time(k as u64),
+            &[bursting[k], 2.0 * quiet[k]],
+        );
+    }
+    h.run_ticks(800).unwrap();
+    assert_eq!(ticks_where(&h.output_channel("onset", 0)), vec![504]);
+    assert!(ticks_where(&h.output_channel("onset", 1)).is_empty());
+    let t = h.last("threshold").unwrap();
+    assert!((t[1] - 4.0 * t[0]).abs() < 1e-12, "{t:?}");
+}
+
+#[test]
+fn the_settle_time_keeps_start_up_transients_out_of_the_baseline() {
+    // 100 samples of large energy, then the baseline pattern of ψ[101..=500] (whole periods), then rest.
+    let x = alternating(560, |n| match n {
+        0..100 => 1.0,
+        100..502 if n % 4 == 1 => 0.1,
+        100..502 => 0.2,
+        _ => 0.1,
+    });
+    let params = "smoothing_ms = 0.0\nsettle_ms = 102.0\nbaseline_ms = 400.0";
+    let h = run(params, &x);
+    let want = 0.0225 + 3.0 * (0.000475f64 / 4.0).sqrt();
+    let threshold = h.output("threshold");
+    assert_eq!(threshold[0].0, fs().tick_time(502));
+    assert!((threshold[0].1[0] - want).abs() < 1e-12, "{threshold:?}");
+}
