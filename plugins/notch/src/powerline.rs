@@ -214,8 +214,11 @@ mod tests {
         myoflow_engine::registry::parse_params(&toml.parse().unwrap()).unwrap()
     }
 
+    /// f0 (Hz), Q, fs (Hz), b, a.
+    type Case = (f64, f64, f64, [f64; 3], [f64; 3]);
+
     /// b, a from `scipy.signal.iirnotch(f0, Q, fs)`, scipy 1.17.1.
-    const SCIPY: [(f64, f64, f64, [f64; 3], [f64; 3]); 3] = [
+    const SCIPY: [Case; 3] = [
         (
             50.0,
             30.0,
