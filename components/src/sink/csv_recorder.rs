@@ -22,7 +22,8 @@ const BUFFER_BYTES: usize = 64 * 1024;
 ///
 /// Choices:
 /// - The file is created (truncated if it exists) in `start` and flushed in `stop`, also when the
-///   graph stops on an error. Its path is resolved against the graph file's directory.
+///   graph stops on an error. Its path is resolved against the graph file's directory; missing
+///   directories on it are created when recording starts.
 /// - `step` does no system call of its own: rows go into a 64 KiB buffer (the csv writer's, which
 ///   plays the role of a `BufWriter`) that reaches the file when full, about once per few hundred
 ///   ticks. Formatting uses stack buffers, so `step` does not allocate.
@@ -145,18 +146,10 @@ impl ComponentKind for CsvRecorder {
     fn build(p: CsvRecorderParams, env: &BuildEnv) -> Result<Self, BuildError> {
         let recorded = p.recorded()?;
         let path = env.resolve(&p.path);
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !dir.is_dir() {
+        if path.is_dir() {
             return Err(BuildError::param(
                 "path",
-                format!(
-                    "`{}`: the directory `{}` does not exist",
-                    path.display(),
-                    dir.display()
-                ),
+                format!("`{}` is a directory; name a file in it", path.display()),
             ));
         }
         let mut header = vec![p.time_column.clone()];
@@ -213,6 +206,11 @@ fn format_value(v: f64, buf: &mut [u8; 32]) -> &[u8] {
 
 impl Component for CsvRecorder {
     fn start(&mut self, _ctx: &mut StartContext<'_>) -> Result<(), ComponentError> {
+        // A graph that writes to `out/run.csv` works from a fresh clone: missing directories are made.
+        if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| self.failed("cannot create the directory of", e))?;
+        }
         let file = File::create(&self.path).map_err(|e| self.failed("cannot create", e))?;
         let mut writer = csv::WriterBuilder::new()
             .buffer_capacity(BUFFER_BYTES)
@@ -346,7 +344,7 @@ mod tests {
     }
 
     #[test]
-    fn bad_column_lists_and_a_missing_directory_are_refused() {
+    fn bad_column_lists_and_a_directory_as_path_are_refused() {
         let dir = ScratchDir::new("recorder_refused");
         let err = |p: CsvRecorderParams| {
             let mut env = BuildEnv::standalone("rec", Rate::hz(10), 0);
@@ -368,8 +366,28 @@ mod tests {
             err(params("a.csv", &["time_s"])),
             "param `columns` column `time_s` is empty or appears twice (the time column is `time_s`)"
         );
-        let missing = err(params("no/such/dir/a.csv", &["x"]));
-        assert!(missing.starts_with("param `path` `"), "{missing}");
-        assert!(missing.ends_with("does not exist"), "{missing}");
+        let is_dir = err(params(".", &["x"]));
+        assert!(is_dir.starts_with("param `path` `"), "{is_dir}");
+        assert!(
+            is_dir.ends_with("is a directory; name a file in it"),
+            "{is_dir}"
+        );
+    }
+
+    #[test]
+    fn missing_directories_are_created_when_recording_starts() {
+        let dir = ScratchDir::new("recorder_mkdir");
+        let mut env = BuildEnv::standalone("rec", Rate::hz(10), 0);
+        env.base_dir = dir.path().to_path_buf();
+        let mut h = Harness::with_env::<CsvRecorder>(params("new/sub/a.csv", &["x"]), env).unwrap();
+        assert!(
+            !dir.path().join("new").exists(),
+            "building alone creates nothing"
+        );
+        h.feed("in", Time::ZERO, &[1.5]);
+        h.run_ticks(1).unwrap();
+        h.finish().unwrap();
+        let text = std::fs::read_to_string(dir.path().join("new/sub/a.csv")).unwrap();
+        assert_eq!(text, "time_s,x\n0,1.5\n");
     }
 }
