@@ -3,8 +3,10 @@
 mod check;
 mod describe;
 mod dot;
+mod echo;
 mod list;
 mod run;
+mod topics;
 
 use std::path::PathBuf;
 
@@ -40,6 +42,10 @@ pub enum Command {
         #[command(flatten)]
         plugins: PluginArgs,
     },
+    /// Print the samples of a myoflow topic live (time stamp, sequence number, values).
+    Echo(echo::EchoArgs),
+    /// List the topics the running hosts of split graphs publish.
+    Topics(topics::TopicsArgs),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -49,6 +55,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Graph { graph } => dot::print(&graph),
         Command::List(plugins) => list::list(&plugins),
         Command::Describe { kind, plugins } => describe::describe(&kind, &plugins),
+        Command::Echo(args) => echo::echo(args),
+        Command::Topics(args) => topics::topics(args),
     }
 }
 

@@ -2,6 +2,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use myoflow_engine::transport::zenoh::{HostOptions, ZenohHost};
 use myoflow_engine::{ClockMode, Plan, RunOptions, Runtime, Span};
 
 #[derive(Debug, Args)]
@@ -17,6 +18,54 @@ pub struct RunArgs {
     /// Seed for every random source (default: the graph's `seed`, else 0).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Run only this host's components of a split graph (`[hosts.NAME]`), linked to the other hosts
+    /// over zenoh. Without it the whole graph runs in this process, with no network.
+    #[arg(long, value_name = "NAME")]
+    pub host: Option<String>,
+    /// With --host: how long to wait for the other hosts to start.
+    #[arg(long, default_value = "60 s", value_name = "SPAN")]
+    pub start_timeout: Span,
+}
+
+/// Opens host `name`'s zenoh session and builds its part of the graph.
+fn build_host(
+    graph: &myoflow_engine::Graph,
+    plan: &Plan,
+    registry: &myoflow_engine::Registry,
+    args: &RunArgs,
+    name: &str,
+) -> anyhow::Result<(Runtime, ZenohHost)> {
+    if graph.host(name).is_none() {
+        let hosts: Vec<String> = graph
+            .hosts
+            .iter()
+            .map(|h| format!("`{}`", h.name))
+            .collect();
+        anyhow::bail!(
+            "{}: the graph has no host `{name}`; its hosts are {}",
+            args.graph.display(),
+            if hosts.is_empty() {
+                "none (it has no `[hosts.NAME]` tables)".into()
+            } else {
+                hosts.join(", ")
+            }
+        );
+    }
+    let options = HostOptions {
+        start_timeout: args.start_timeout.as_std(),
+        ..HostOptions::default()
+    };
+    let host = ZenohHost::open(graph, name, options)?;
+    let runtime = Runtime::build_for_host(
+        graph,
+        plan,
+        registry,
+        args.seed,
+        name,
+        Box::new(host.clone()),
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((runtime, host))
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
@@ -29,8 +78,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         );
     }
     let plan = Plan::from_graph(&graph)?;
-    let runtime =
-        Runtime::build(&graph, &plan, &registry, args.seed).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (runtime, host) = match &args.host {
+        Some(name) => {
+            let (runtime, host) = build_host(&graph, &plan, &registry, &args, name)?;
+            (runtime, Some(host))
+        }
+        None => {
+            let runtime = Runtime::build(&graph, &plan, &registry, args.seed)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            (runtime, None)
+        }
+    };
     let report = runtime
         .run(RunOptions {
             clock: args.clock,
@@ -40,5 +98,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("running {}", args.graph.display()))?;
     print!("{}", report.table());
+    if let Some(host) = host {
+        print!("{}", host.summary());
+    }
     Ok(())
 }

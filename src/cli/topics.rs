@@ -46,9 +46,17 @@ pub struct TopicsArgs {
 
 pub fn topics(args: TopicsArgs) -> anyhow::Result<()> {
     let session = tools::open(&args.net.endpoints())?;
-    // Let the session reach its peers before asking them.
+    // Let the session reach its peers (the first one, then those it learns of from it) before
+    // asking them: wait until the number of peers has not grown for a while.
     let deadline = Instant::now() + args.wait.as_std();
-    while Instant::now() < deadline && tools::peers(&session) == 0 {
+    let (mut peers, mut since) = (0, Instant::now());
+    while Instant::now() < deadline {
+        let now = tools::peers(&session);
+        if now != peers {
+            (peers, since) = (now, Instant::now());
+        } else if peers > 0 && since.elapsed() > Duration::from_millis(300) {
+            break;
+        }
         std::thread::sleep(Duration::from_millis(20));
     }
     let left = deadline.saturating_duration_since(Instant::now());

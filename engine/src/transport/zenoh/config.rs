@@ -66,10 +66,14 @@ pub fn host_config(host: &HostDecl) -> Result<Config, String> {
     Ok(config)
 }
 
-/// The configuration of a tool joining as a zenoh peer.
+/// The configuration of a tool joining as a zenoh peer. Unlike a host it listens on nothing unless
+/// told to: it only reaches out to the hosts.
 pub fn tool_config(e: &Endpoints) -> Result<Config, String> {
     let mut config = base(e.config.as_deref())?;
     endpoints(&mut config, &e.listen, &e.connect, e.config.is_none())?;
+    if e.listen.is_empty() && e.config.is_none() {
+        set(&mut config, "listen/endpoints", "[]")?;
+    }
     Ok(config)
 }
 

@@ -28,7 +28,7 @@ const INLINE: usize = 16;
 /// How often a consumer waiting for a watermark re-checks the abort flag and its producer's presence.
 const POLL: Duration = Duration::from_millis(20);
 /// Malformed payloads logged one by one on a link before only every thousandth is.
-const LOGGED_MALFORMED: u64 = 3;
+const LOGGED_MALFORMED: u64 = 10;
 
 /// Nanoseconds since the UNIX epoch on this machine's clock.
 pub fn unix_now_ns() -> u64 {

@@ -1,0 +1,173 @@
+//! Faults across hosts on 127.0.0.1: a killed host is detected by the other within the stated bound
+//! and rejoins when restarted; payloads on a myoflow key that do not decode are rejected with a log
+//! line and never read; a stale duplicate is dropped and counted.
+
+mod zenoh_support;
+
+use std::time::Duration;
+
+use myoflow_engine::port::ElemType;
+use myoflow_engine::transport::zenoh::zenoh_crate::Wait;
+use myoflow_engine::transport::zenoh::{tools, wire, Endpoints};
+use myoflow_engine::Time;
+use zenoh_support::*;
+
+const LINK_X: &str = "src.out → rec.x";
+const SRC_KEY: &str = "myoflow/split_ramp/src/out";
+
+/// The bound `myoflow` states for noticing a lost host: one zenoh lease (1 s in its embedded
+/// configuration). A killed process on the same machine closes its sockets, so it is noticed sooner.
+const LOSS_BOUND: Duration = Duration::from_secs(1);
+
+#[test]
+fn a_killed_host_is_noticed_within_a_lease_and_rejoins_when_restarted() {
+    let dir = test_dir("kill");
+    let graph = SplitGraph::write(&dir, "6 s");
+    let mut a = graph.run_host("a", "wall");
+    let mut b = graph.run_host("b", "wall");
+    assert!(
+        b.wait_stderr("host `a` is present", Duration::from_secs(20))
+            .is_some(),
+        "{}",
+        b.stderr_text()
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+
+    a.kill();
+    let killed = std::time::Instant::now();
+    let noticed = b
+        .wait_stderr("host `a` was lost", Duration::from_secs(5))
+        .unwrap_or_else(|| panic!("the loss was not reported:\n{}", b.stderr_text()));
+    let delay = noticed.saturating_duration_since(killed);
+    eprintln!("the loss of host `a` was noticed {delay:?} after the kill");
+    assert!(delay <= LOSS_BOUND, "noticed after {delay:?}");
+
+    std::thread::sleep(Duration::from_millis(500));
+    let mut a2 = graph.run_host("a", "wall");
+    assert!(
+        a2.wait_stderr("joins a run under way", Duration::from_secs(10))
+            .is_some(),
+        "{}",
+        a2.stderr_text()
+    );
+    assert!(b
+        .wait_stderr("host `a` is back", Duration::from_secs(10))
+        .is_some());
+    assert!(
+        a2.finish(Duration::from_secs(30)).success(),
+        "{}",
+        a2.stderr_text()
+    );
+    assert!(
+        b.finish(Duration::from_secs(30)).success(),
+        "{}",
+        b.stderr_text()
+    );
+
+    let summary = b.stdout_text();
+    let row = link_row(&summary, LINK_X);
+    let second_run = sent(&a2.stdout_text(), SRC_KEY);
+    assert_eq!(row.restarts, 1, "{summary}");
+    assert!(
+        row.received > second_run,
+        "samples of both runs of `a` arrived: {summary}"
+    );
+    assert_eq!(
+        (row.gaps, row.dropped, row.malformed),
+        (0, 0, 0),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("host `a` was lost at graph time"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("host `a` is back at graph time"),
+        "{summary}"
+    );
+
+    // While `a` was away its input held the last sample (and went stale after max_age); after the
+    // restart it follows the ramp again, on the shared timeline.
+    let rows = read_csv(&graph.csv);
+    let outage = rows.windows(2).map(|w| w[1].1 - w[0].1).fold(0.0, f64::max);
+    assert!(outage > 0.5, "the largest step in x is {outage} s");
+    let &(t_end, x_end, _) = rows.last().expect("rows");
+    assert!(ramp(t_end) - x_end < 0.1, "x = {x_end} at {t_end} ns");
+    for w in rows.windows(2) {
+        assert!(w[1].1 >= w[0].1, "x went back at {} ns", w[1].0);
+    }
+}
+
+#[test]
+fn payloads_that_do_not_decode_are_rejected_and_never_read() {
+    let dir = test_dir("malformed");
+    let graph = SplitGraph::write(&dir, "3 s");
+    let mut a = graph.run_host("a", "wall");
+    let mut b = graph.run_host("b", "wall");
+    assert!(b
+        .wait_stderr("host `a` is present", Duration::from_secs(20))
+        .is_some());
+    std::thread::sleep(Duration::from_millis(800));
+
+    let session = tools::open(&Endpoints {
+        connect: vec![graph.endpoint_a(), graph.endpoint_b()],
+        ..Endpoints::default()
+    })
+    .expect("a zenoh session");
+    for _ in 0..100 {
+        if tools::peers(&session) >= 2 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let sample = |elem, values: &[f64]| {
+        let mut b = Vec::new();
+        wire::encode_sample(&mut b, elem, Time(0), 0, 0, values);
+        b
+    };
+    let mut version_9 = sample(ElemType::F64, &[42.0]);
+    version_9[4] = 9;
+    let bad: [Vec<u8>; 4] = [
+        b"not a myoflow payload, but long enough to pass the length check".to_vec(),
+        version_9,
+        sample(ElemType::F64, &[42.0, 43.0]),
+        sample(ElemType::Bool, &[1.0]),
+    ];
+    for payload in bad {
+        session.put(SRC_KEY, payload).wait().expect("put");
+    }
+    // Well formed, but stamped and numbered before what already arrived: a duplicate.
+    session
+        .put(SRC_KEY, sample(ElemType::F64, &[42.0]))
+        .wait()
+        .expect("put");
+
+    for reason in [
+        "it does not start with the magic `MYOF`",
+        "format version 9 is not supported",
+        "width is 2 but the port carries 1 values",
+        "element type is bool but the port carries f64",
+    ] {
+        assert!(
+            b.wait_stderr(reason, Duration::from_secs(5)).is_some(),
+            "no log line saying {reason:?}:\n{}",
+            b.stderr_text()
+        );
+    }
+    assert!(b
+        .stderr_text()
+        .contains(&format!("rejected a payload on `{SRC_KEY}`")));
+    assert!(b.finish(Duration::from_secs(30)).success());
+    assert!(a.finish(Duration::from_secs(30)).success());
+
+    let summary = b.stdout_text();
+    let row = link_row(&summary, LINK_X);
+    assert_eq!((row.malformed, row.dropped), (4, 1), "{summary}");
+    assert_eq!(row.received, sent(&a.stdout_text(), SRC_KEY), "{summary}");
+    assert_eq!(row.gaps, 0);
+    for (t, x, _) in read_csv(&graph.csv) {
+        let k = (x * RATE_HZ as f64).round() as u64;
+        assert_eq!(x, ramp(k * PERIOD_NS), "x = {x} at {t} ns was mis-read");
+    }
+}
