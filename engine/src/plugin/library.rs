@@ -1,15 +1,12 @@
 //! Opening a plugin library, checking its declaration and registering its kinds.
 
 use std::any::Any;
-use std::ffi::{c_char, CStr};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Weak};
 
-use super::declaration::{
-    HostHooks, PluginDeclaration, ABI_VERSION, DECLARATION_SYMBOL, ENGINE_SOURCE_HASH,
-    ENGINE_VERSION, LAYOUT_FINGERPRINT, RUSTC_VERSION,
-};
+use super::compat::{check_body, check_header, Header, Mismatch};
+use super::declaration::{HostHooks, PluginDeclaration, DECLARATION_SYMBOL};
 use super::error::PluginError;
 use super::guard::raise_in_host;
 use crate::registry::{Registry, RegistryError};
@@ -104,42 +101,11 @@ pub fn load_plugin(path: &Path, registry: &mut Registry) -> Result<LoadedPlugin,
     // SAFETY: the header fields keep their place in every ABI version and point to NUL-terminated
     // literals (see `PluginDeclaration`).
     let header = unsafe { Header::read(declaration) };
-    let register = {
-        check_compatible(&header, &|what, plugin: &str, host: &str| {
-            PluginError::Incompatible {
-                path: path.clone(),
-                what,
-                plugin: plugin.to_string(),
-                host: host.to_string(),
-                rebuild: rebuild_command(&header.package, &path),
-            }
-        })?;
-        // The ABI versions match, so the rest of the declaration has the layout this engine knows.
-        // SAFETY: as for the header.
-        let source_hash = unsafe { text(declaration.engine_source_hash) };
-        let mismatch = |what, plugin: String, host: String| PluginError::Incompatible {
-            path: path.clone(),
-            what,
-            plugin,
-            host,
-            rebuild: rebuild_command(&header.package, &path),
-        };
-        if source_hash != ENGINE_SOURCE_HASH {
-            return Err(mismatch(
-                "myoflow-engine sources (hash)",
-                source_hash,
-                ENGINE_SOURCE_HASH.into(),
-            ));
-        }
-        if declaration.layout_fingerprint != LAYOUT_FINGERPRINT {
-            return Err(mismatch(
-                "engine type layouts (dependency features differ)",
-                format!("{:016x}", declaration.layout_fingerprint),
-                format!("{LAYOUT_FINGERPRINT:016x}"),
-            ));
-        }
-        declaration.register
-    };
+    let incompatible = |m: Mismatch| m.into_error(&path, &header.package);
+    check_header(&header).map_err(incompatible)?;
+    // SAFETY: the ABI versions match, so the rest of the declaration has the layout this engine knows.
+    unsafe { check_body(declaration) }.map_err(incompatible)?;
+    let register = declaration.register;
 
     let keep = Arc::new(PluginLibrary {
         path: path.clone(),
@@ -248,148 +214,9 @@ fn check_file_kind(path: &Path) -> Result<(), PluginError> {
     }
 }
 
-/// The header of a declaration, as text.
-struct Header {
-    abi_version: u32,
-    package: String,
-    engine_version: String,
-    rustc_version: String,
-}
-
-impl Header {
-    /// SAFETY: `d` must be a declaration whose header pointers are valid NUL-terminated strings.
-    unsafe fn read(d: &PluginDeclaration) -> Header {
-        Header {
-            abi_version: d.abi_version,
-            package: text(d.package),
-            engine_version: text(d.engine_version),
-            rustc_version: text(d.rustc_version),
-        }
-    }
-}
-
-/// SAFETY: `p` is null or points to a NUL-terminated string.
-unsafe fn text(p: *const c_char) -> String {
-    if p.is_null() {
-        return "(none)".into();
-    }
-    CStr::from_ptr(p).to_string_lossy().into_owned()
-}
-
-/// Compares a declaration's header with this engine, in the order a reader would fix them.
-fn check_compatible(
-    header: &Header,
-    mismatch: &dyn Fn(&'static str, &str, &str) -> PluginError,
-) -> Result<(), PluginError> {
-    if header.abi_version != ABI_VERSION {
-        return Err(mismatch(
-            "plugin ABI version",
-            &header.abi_version.to_string(),
-            &ABI_VERSION.to_string(),
-        ));
-    }
-    if header.rustc_version != RUSTC_VERSION {
-        return Err(mismatch("rustc", &header.rustc_version, RUSTC_VERSION));
-    }
-    if header.engine_version != ENGINE_VERSION {
-        return Err(mismatch(
-            "myoflow-engine",
-            &header.engine_version,
-            ENGINE_VERSION,
-        ));
-    }
-    Ok(())
-}
-
-/// The command that rebuilds the plugin at `path` in the profile it sits in.
-fn rebuild_command(package: &str, path: &Path) -> String {
-    let release = path.parent().and_then(Path::file_name) == Some("release".as_ref());
-    format!(
-        "cargo build{} -p {package}",
-        if release { " --release" } else { "" }
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn header(abi: u32, rustc: &str, engine: &str) -> Header {
-        Header {
-            abi_version: abi,
-            package: "myoflow-plugin-notch".into(),
-            engine_version: engine.into(),
-            rustc_version: rustc.into(),
-        }
-    }
-
-    fn message(h: &Header) -> Option<String> {
-        let path = PathBuf::from("/w/target/release/libnotch.so");
-        check_compatible(h, &|what, plugin: &str, host: &str| {
-            PluginError::Incompatible {
-                path: path.clone(),
-                what,
-                plugin: plugin.into(),
-                host: host.into(),
-                rebuild: rebuild_command(&h.package, &path),
-            }
-        })
-        .err()
-        .map(|e| e.to_string())
-    }
-
-    #[test]
-    fn a_matching_header_is_accepted() {
-        assert_eq!(
-            message(&header(ABI_VERSION, RUSTC_VERSION, ENGINE_VERSION)),
-            None
-        );
-    }
-
-    #[test]
-    fn each_mismatch_names_both_sides_and_the_rebuild_command() {
-        let abi = message(&header(ABI_VERSION + 1, "rustc 0.1", "0.0.1")).unwrap();
-        assert_eq!(
-            abi,
-            format!(
-                "plugin `/w/target/release/libnotch.so` was built with plugin ABI version `{}` but this myoflow was built with `{ABI_VERSION}`; plugins must be built with the same toolchain and engine as the program loading them: rebuild it with `cargo build --release -p myoflow-plugin-notch`",
-                ABI_VERSION + 1
-            )
-        );
-        let rustc = message(&header(ABI_VERSION, "rustc 1.0.0 (old)", ENGINE_VERSION)).unwrap();
-        assert!(
-            rustc.contains(&format!(
-                "built with rustc `rustc 1.0.0 (old)` but this myoflow was built with `{RUSTC_VERSION}`"
-            )),
-            "{rustc}"
-        );
-        let engine = message(&header(ABI_VERSION, RUSTC_VERSION, "0.0.0-old")).unwrap();
-        assert!(
-            engine.contains(&format!(
-                "built with myoflow-engine `0.0.0-old` but this myoflow was built with `{ENGINE_VERSION}`"
-            )),
-            "{engine}"
-        );
-    }
-
-    #[test]
-    fn the_rebuild_command_follows_the_profile_directory() {
-        assert_eq!(
-            rebuild_command("p", Path::new("/w/target/debug/libp.so")),
-            "cargo build -p p"
-        );
-        assert_eq!(
-            rebuild_command("p", Path::new("/w/target/release/libp.so")),
-            "cargo build --release -p p"
-        );
-    }
-
-    #[test]
-    fn the_build_script_captured_a_rustc_version_and_a_source_hash() {
-        assert!(RUSTC_VERSION.starts_with("rustc "), "{RUSTC_VERSION}");
-        assert_eq!(ENGINE_SOURCE_HASH.len(), 16);
-        assert!(ENGINE_SOURCE_HASH.chars().all(|c| c.is_ascii_hexdigit()));
-    }
 
     #[test]
     fn files_that_are_not_libraries_are_told_apart_before_the_loader_sees_them() {

@@ -52,6 +52,7 @@
 //! - **Clashes.** A plugin kind named like a built-in or another plugin's kind is refused, the message
 //!   naming both origins with their files. Give a plugin's kinds a group of their own (`notch.…`).
 
+mod compat;
 mod declaration;
 mod error;
 mod guard;
