@@ -48,6 +48,19 @@ fn endpoint_problem(text: &str) -> Option<&'static str> {
     }
 }
 
+/// zenoh settings that name files (TLS keys and certificates, password dictionaries, known keys).
+const FILE_SETTING_SUFFIXES: [&str; 3] = ["_certificate", "_private_key", "_file"];
+
+/// A relative path in a file setting is taken relative to the graph file, like `config`.
+fn resolve_file_setting(path: &str, value: &mut toml::Value, dir: &std::path::Path) {
+    let names_file = FILE_SETTING_SUFFIXES.iter().any(|s| path.ends_with(s));
+    if let toml::Value::String(file) = value {
+        if names_file && std::path::Path::new(file.as_str()).is_relative() {
+            *file = dir.join(file.as_str()).to_string_lossy().into_owned();
+        }
+    }
+}
+
 /// Validates the `[hosts.NAME]` tables, in file order.
 pub(crate) fn load_hosts(
     raw: BTreeMap<Spanned<String>, Spanned<RawHost>>,
@@ -105,7 +118,8 @@ pub(crate) fn load_hosts(
             );
         }
         let mut zenoh = Vec::new();
-        for (path, value) in table.zenoh {
+        for (path, mut value) in table.zenoh {
+            resolve_file_setting(&path, &mut value, source.dir());
             match serde_json::to_string(&value) {
                 Ok(json) => zenoh.push((path, json)),
                 Err(e) => bad(0..0, format!("zenoh setting `{path}`: {e}")),
@@ -195,6 +209,20 @@ mod tests {
         assert!(key_chunk_problem("what?").is_some());
         assert!(key_chunk_problem("@admin").unwrap().contains('@'));
         assert!(key_chunk_problem("two words").is_some());
+    }
+
+    #[test]
+    fn file_settings_are_relative_to_the_graph_file() {
+        let dir = std::path::Path::new("/lab/graphs");
+        let mut ca = toml::Value::String("certs/ca.pem".into());
+        resolve_file_setting("transport/link/tls/root_ca_certificate", &mut ca, dir);
+        assert_eq!(ca.as_str(), Some("/lab/graphs/certs/ca.pem"));
+        let mut absolute = toml::Value::String("/etc/ca.pem".into());
+        resolve_file_setting("transport/link/tls/root_ca_certificate", &mut absolute, dir);
+        assert_eq!(absolute.as_str(), Some("/etc/ca.pem"));
+        let mut user = toml::Value::String("operator".into());
+        resolve_file_setting("transport/auth/usrpwd/user", &mut user, dir);
+        assert_eq!(user.as_str(), Some("operator"));
     }
 
     #[test]

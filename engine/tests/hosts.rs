@@ -1,0 +1,262 @@
+//! `[hosts.NAME]` and `host = "NAME"`: load-time checks, and what `Runtime::build_for_host` asks of
+//! the network (through a fake one that records it, so no zenoh is involved).
+
+mod support;
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use myoflow_engine::graph::HostMode;
+use myoflow_engine::transport::{
+    HostNetwork, Inbound, NetworkError, Outbound, ScriptFeed, Start, Tap, Topic,
+};
+use myoflow_engine::{
+    load_str, ClockMode, Graph, GraphError, Plan, RunOptions, Runtime, Span, Time,
+};
+
+const SPLIT: &str = r#"[graph]
+name = "demo"
+duration = "50 ms"
+
+[hosts.pc1]
+listen = ["tcp/0.0.0.0:7447"]
+
+[hosts.pc2]
+connect = ["tcp/192.168.1.10:7447"]
+mode = "client"
+config = "zenoh/pc2.json5"
+
+[components.src]
+kind = "test.ramp"
+rate = "100 Hz"
+host = "pc1"
+
+[components.f]
+kind = "test.pass"
+rate = "100 Hz"
+host = "pc2"
+inputs.in = "src.out"
+"#;
+
+fn load(text: &str) -> Result<Graph, Vec<GraphError>> {
+    load_str(text, Path::new("graphs/demo.toml"), &support::registry()).map_err(|e| e.0)
+}
+
+fn only_error(text: &str) -> String {
+    let errs = load(text).expect_err("the graph was refused");
+    assert_eq!(errs.len(), 1, "{errs:#?}");
+    errs[0].to_string()
+}
+
+#[test]
+fn hosts_load_in_file_order_with_their_settings() {
+    let g = load(SPLIT).unwrap();
+    let names: Vec<&str> = g.hosts.iter().map(|h| h.name.as_str()).collect();
+    assert_eq!(names, ["pc1", "pc2"]);
+    assert_eq!(g.hosts[0].listen, ["tcp/0.0.0.0:7447"]);
+    assert_eq!(g.hosts[0].mode, None);
+    assert_eq!(g.hosts[1].connect, ["tcp/192.168.1.10:7447"]);
+    assert_eq!(g.hosts[1].mode, Some(HostMode::Client));
+    assert_eq!(
+        g.hosts[1].config.as_deref(),
+        Some(Path::new("graphs/zenoh/pc2.json5"))
+    );
+    assert_eq!(g.components[1].host.as_deref(), Some("pc2"));
+}
+
+#[test]
+fn a_component_on_an_unknown_host_is_refused_with_a_suggestion() {
+    let msg = only_error(&SPLIT.replace("host = \"pc2\"", "host = \"pc3\""));
+    assert!(msg.starts_with("graphs/demo.toml:21:"), "{msg}");
+    assert!(
+        msg.contains("unknown host `pc3` (did you mean `pc1`, `pc2`?)"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn in_a_split_graph_every_component_names_its_host() {
+    let msg = only_error(&SPLIT.replace("host = \"pc2\"\n", ""));
+    assert!(msg.contains("component `f` names no host"), "{msg}");
+    assert!(msg.contains("`pc1`, `pc2`"), "{msg}");
+}
+
+#[test]
+fn bad_endpoints_modes_and_names_are_refused() {
+    let msg = only_error(&SPLIT.replace("tcp/0.0.0.0:7447", "0.0.0.0:7447"));
+    assert!(msg.starts_with("graphs/demo.toml:6:"), "{msg}");
+    assert!(msg.contains("host `pc1`: endpoint `0.0.0.0:7447`"), "{msg}");
+    let msg = only_error(&SPLIT.replace("\"client\"", "\"router\""));
+    assert!(msg.contains("unknown mode `router`"), "{msg}");
+    let msg = only_error(
+        &SPLIT
+            .replace("connect = [\"tcp/192.168.1.10:7447\"]\n", "")
+            .replace("config = \"zenoh/pc2.json5\"\n", ""),
+    );
+    assert!(msg.contains("a client needs a zenoh router"), "{msg}");
+    let msg = only_error(&SPLIT.replace("[components.f]", "[components.\"f*\"]"));
+    assert!(
+        msg.contains("component id `f*` cannot be part of a zenoh key"),
+        "{msg}"
+    );
+}
+
+/// A network that records what the runtime asks of it, feeds scripted samples and taps publications.
+#[derive(Clone, Default)]
+struct FakeNetwork {
+    log: Arc<Mutex<Vec<String>>>,
+    taps: Arc<Mutex<HashMap<String, Tap>>>,
+    feed: Vec<(Time, Vec<f64>)>,
+    join_at: Time,
+}
+
+impl FakeNetwork {
+    fn log(&self) -> Vec<String> {
+        self.log.lock().unwrap().clone()
+    }
+    fn published(&self, key: &str) -> Vec<(Time, Vec<f64>)> {
+        self.taps.lock().unwrap()[key].samples()
+    }
+}
+
+impl HostNetwork for FakeNetwork {
+    fn publisher(&mut self, topic: &Topic) -> Result<Box<dyn Outbound>, NetworkError> {
+        self.log.lock().unwrap().push(format!(
+            "publish {} {} at {} linked={}",
+            topic.key, topic.ty, topic.rate, topic.linked
+        ));
+        let tap = Tap::new();
+        let out = tap.outbound();
+        self.taps.lock().unwrap().insert(topic.key.clone(), tap);
+        Ok(Box::new(out))
+    }
+    fn subscriber(
+        &mut self,
+        topic: &Topic,
+        link: &str,
+        producer_host: &str,
+    ) -> Result<Box<dyn Inbound>, NetworkError> {
+        self.log.lock().unwrap().push(format!(
+            "subscribe {} for {link} from {producer_host}",
+            topic.key
+        ));
+        let mut feed = ScriptFeed::new();
+        for (t, v) in &self.feed {
+            feed.push(*t, v.clone());
+        }
+        Ok(Box::new(feed))
+    }
+    fn start(&mut self, clock: ClockMode, _abort: &AtomicBool) -> Result<Start, NetworkError> {
+        self.log.lock().unwrap().push(format!("start {clock:?}"));
+        Ok(Start {
+            origin: Instant::now(),
+            join_at: self.join_at,
+        })
+    }
+    fn finish(&mut self) {
+        self.log.lock().unwrap().push("finish".into());
+    }
+}
+
+const SIM: RunOptions = RunOptions {
+    clock: ClockMode::Sim,
+    duration: None,
+};
+
+fn build(g: &Graph, host: &str, net: &FakeNetwork) -> Result<Runtime, String> {
+    let plan = Plan::from_graph(g).unwrap();
+    Runtime::build_for_host(
+        g,
+        &plan,
+        &support::registry(),
+        None,
+        host,
+        Box::new(net.clone()),
+    )
+    .map_err(|e| e.to_string())
+}
+
+#[test]
+fn a_consumer_host_subscribes_to_its_producers_and_resamples_their_stamps() {
+    let g = load(SPLIT).unwrap();
+    let net = FakeNetwork {
+        feed: vec![(Time(0), vec![7.0]), (Time(20_000_000), vec![9.0])],
+        ..FakeNetwork::default()
+    };
+    let mut rt = build(&g, "pc2", &net).unwrap();
+    let f = rt.tap("f.out").unwrap();
+    let report = rt.run(SIM).unwrap();
+    assert_eq!(report.components.len(), 1, "only pc2's component runs");
+    assert_eq!(
+        net.log(),
+        [
+            "publish myoflow/demo/f/out f64[1] at 100 Hz linked=false",
+            "subscribe myoflow/demo/src/out for src.out → f.in from pc1",
+            "start Sim",
+            "finish",
+        ]
+    );
+    // `hold` of the producer's samples at its own stamps: 7 from 0 ms, 9 from 20 ms.
+    assert_eq!(f.channel(0), [7.0, 7.0, 9.0, 9.0, 9.0]);
+    assert_eq!(net.published("myoflow/demo/f/out").len(), 5);
+}
+
+#[test]
+fn a_producer_host_publishes_every_output_and_a_late_joiner_skips_the_ticks_it_missed() {
+    let g = load(SPLIT).unwrap();
+    let net = FakeNetwork {
+        join_at: Time(25_000_000),
+        ..FakeNetwork::default()
+    };
+    build(&g, "pc1", &net).unwrap().run(SIM).unwrap();
+    assert_eq!(
+        net.log(),
+        [
+            "publish myoflow/demo/src/out f64[1] at 100 Hz linked=true",
+            "start Sim",
+            "finish"
+        ]
+    );
+    let stamps: Vec<u64> = net
+        .published("myoflow/demo/src/out")
+        .iter()
+        .map(|(t, _)| t.as_nanos() / 1_000_000)
+        .collect();
+    assert_eq!(
+        stamps,
+        [30, 40],
+        "first tick at or after 25 ms, until 50 ms"
+    );
+}
+
+#[test]
+fn building_for_a_host_without_components_or_not_in_the_graph_is_an_error() {
+    let g = load(&SPLIT.replace("[components.src]", "[hosts.spare]\n\n[components.src]")).unwrap();
+    let net = FakeNetwork::default();
+    let msg = build(&g, "spare", &net).err().expect("refused");
+    assert!(
+        msg.contains("host `spare`: no component runs on it"),
+        "{msg}"
+    );
+    let msg = build(&g, "pc9", &net).err().expect("refused");
+    assert!(msg.contains("the graph has no host `pc9`"), "{msg}");
+}
+
+#[test]
+fn without_a_host_a_split_graph_runs_whole_in_one_process() {
+    let g = load(SPLIT).unwrap();
+    let plan = Plan::from_graph(&g).unwrap();
+    let mut rt = Runtime::build(&g, &plan, &support::registry(), None).unwrap();
+    let f = rt.tap("f.out").unwrap();
+    let report = rt
+        .run(RunOptions {
+            clock: ClockMode::Sim,
+            duration: Some(Span::from_millis(30)),
+        })
+        .unwrap();
+    assert_eq!(report.components.len(), 2);
+    assert_eq!(f.channel(0), [0.0, 0.01, 0.02]);
+}
