@@ -2,12 +2,14 @@
 //! `kind = "filter.butterworth"`), one component per file.
 
 pub mod dsp;
+pub mod estimator;
 pub mod filter;
 pub mod kinematics;
 pub mod math;
 pub mod sink;
 pub mod source;
 pub mod subject;
+pub mod sysid;
 
 use myoflow_engine::{Registry, RegistryError};
 
@@ -23,6 +25,8 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<source::simulated_arm_subject::SimulatedArmSubject>()?;
     reg.register::<filter::emg_normalize::EmgNormalize>()?;
     reg.register::<filter::inverse_log::InverseLog>()?;
+    reg.register::<estimator::shoulder_angle::ShoulderAngleFromTracker>()?;
+    reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
     Ok(())
