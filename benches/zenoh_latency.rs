@@ -1,7 +1,10 @@
 //! One-way latency of a myoflow cross-host link against raw zenoh publish/subscribe, between the same
 //! two processes, with the same payload size and publisher QoS, interleaved in one run.
 //!
-//! `cargo bench --bench zenoh_latency [-- --width 8 --samples 5000 --rate-hz 1000]`
+//! `cargo bench --bench zenoh_latency [-- --width 8 --samples 5000 --rate-hz 1000 --express 0]`
+//!
+//! Both publishers drop on congestion, as a wall-clock myoflow host does, and batch only under
+//! back-pressure (`--express 1`: never batch), myoflow's default.
 //!
 //! This process publishes; it starts a copy of itself (`--subscriber PORT`) that subscribes. Every
 //! tick it sends one raw zenoh sample (a `Vec<u8>` of the myoflow payload's length, the send time in
@@ -30,8 +33,6 @@ use myoflow_engine::{ElemType, PortType, Rate, Time};
 
 const RAW_KEY: &str = "bench/raw";
 const LINK_KEY: &str = "myoflow/bench/src/out";
-/// Both publishers: no batching, drop on congestion (what a wall-clock myoflow host uses).
-const EXPRESS: bool = true;
 
 fn arg(name: &str, default: u64) -> u64 {
     let args: Vec<String> = std::env::args().collect();
@@ -118,18 +119,27 @@ fn main() {
     let width = arg("--width", 8) as usize;
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "--subscriber") {
-        let port = args.get(i + 1).and_then(|p| p.parse().ok()).expect("a port");
+        let port = args
+            .get(i + 1)
+            .and_then(|p| p.parse().ok())
+            .expect("a port");
         subscriber(port, width);
         return;
     }
     let samples = arg("--samples", 5000);
+    let express = arg("--express", 0) == 1;
     let rate_hz = arg("--rate-hz", 1000);
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
         .map(|a| a.port())
         .expect("a free port");
     let mut child = Command::new(std::env::current_exe().expect("this program"))
-        .args(["--subscriber", &port.to_string(), "--width", &width.to_string()])
+        .args([
+            "--subscriber",
+            &port.to_string(),
+            "--width",
+            &width.to_string(),
+        ])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()
@@ -147,19 +157,16 @@ fn main() {
     let raw_pub = session
         .declare_publisher(RAW_KEY)
         .congestion_control(CongestionControl::Drop)
-        .express(EXPRESS)
+        .express(express)
         .wait()
         .expect("raw publisher");
     let shared = TopicOut::new(topic(width));
-    shared.declare(&session, false, EXPRESS).expect("myoflow publisher");
+    shared
+        .declare(&session, false, express)
+        .expect("myoflow publisher");
     let mut link = ZenohOutbound::new(shared.clone());
     let deadline = Instant::now() + Duration::from_secs(10);
-    while !(shared.is_matched()
-        && raw_pub
-            .matching_status()
-            .wait()
-            .is_ok_and(|s| s.matching()))
-    {
+    while !(shared.is_matched() && raw_pub.matching_status().wait().is_ok_and(|s| s.matching())) {
         assert!(Instant::now() < deadline, "the subscriber never matched");
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -213,10 +220,18 @@ fn main() {
         field("myoflow", 2),
     );
     println!(
-        "one-way latency, {samples} samples at {rate_hz} Hz, payload {len} bytes ({width} f64 + 40-byte header), express = {EXPRESS}:"
+        "one-way latency, {samples} samples at {rate_hz} Hz, payload {len} bytes ({width} f64 + 40-byte header), express = {express}:"
     );
-    println!("  raw zenoh pub/sub   p50 {:8.1} us   p99 {:8.1} us", us(raw50), us(raw99));
-    println!("  myoflow link        p50 {:8.1} us   p99 {:8.1} us", us(my50), us(my99));
+    println!(
+        "  raw zenoh pub/sub   p50 {:8.1} us   p99 {:8.1} us",
+        us(raw50),
+        us(raw99)
+    );
+    println!(
+        "  myoflow link        p50 {:8.1} us   p99 {:8.1} us",
+        us(my50),
+        us(my99)
+    );
     println!(
         "  myoflow / raw       p50 {:.3}   p99 {:.3}   (link received {}, gaps {}, malformed {})",
         my50 as f64 / raw50 as f64,

@@ -138,7 +138,9 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
         .collect();
     assert_eq!(echoed.len(), 20);
     for w in echoed.windows(2) {
-        assert_eq!(w[1].1, w[0].1 + 1, "consecutive sequence numbers");
+        // A monitoring subscriber may miss a sample when its link is congested (wall clock drops
+        // rather than blocks); it never sees one out of order.
+        assert!(w[1].1 > w[0].1, "increasing sequence numbers: {echoed:?}");
     }
     for &(t, seq, v) in &echoed {
         assert_eq!(t, seq * PERIOD_NS, "sample {seq} is stamped on its tick");
@@ -175,10 +177,18 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
     }
 
     // In order with the right values: the recorded x is a ramp sample (a tick's value, exactly),
-    // never going back; y is twice it. Against the one-process run (y = 2t at every tick) the split
-    // run is late by what `hold` adds across a link: one producer period plus the link's latency.
+    // never going back; y is twice a ramp sample too, read by `gain` a moment before `rec` read x
+    // (each input drains its own link, so `rec` may already hold the next sample). Against the
+    // one-process run (y = 2t at every tick) the split run is late by what `hold` adds across a
+    // link: one producer period plus the link's latency.
     let rows = read_csv(&graph.csv);
-    assert!(rows.len() >= 590, "{} rows", rows.len());
+    assert!(
+        rows.len() >= 590,
+        "{} rows; {:?}; b:\n{}",
+        rows.len(),
+        std::fs::metadata(&graph.csv),
+        b.stderr_text()
+    );
     let mut lags = Vec::new();
     for w in rows.windows(2) {
         assert!(w[1].1 >= w[0].1, "x went back at {} ns", w[1].0);
@@ -190,7 +200,16 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
             ramp(k * PERIOD_NS),
             "x = {x} at {t} ns is not a sample of the ramp"
         );
-        assert_eq!(y, 2.0 * x);
+        let j = (y / 2.0 * RATE_HZ as f64).round() as u64;
+        assert_eq!(
+            y,
+            2.0 * ramp(j * PERIOD_NS),
+            "y = {y} at {t} ns is not twice a ramp sample"
+        );
+        assert!(
+            j <= k && k - j <= 2,
+            "gain read sample {j}, the recorder {k}"
+        );
         let lag_ns = t - k * PERIOD_NS;
         lags.push(lag_ns);
         let one_process_y = 2.0 * ramp(t);

@@ -9,14 +9,8 @@
 //!   1 byte: 1 simulated, 0 wall clock) once a host knows it;
 //! - `myoflow/<graph>/@topics/<name>`: queryable answering the host's topics as JSON.
 //!
-//! Start: every host waits until it sees every host of the graph. The first host by name (the leader)
-//! then fixes the start [`START_MARGIN`] ahead of its clock; the others learn it by querying `@start`,
-//! which every host that knows it answers. A host that finds a start already in the past (it joined
-//! late, or was restarted) starts at the present graph time instead of zero. All hosts map the same
-//! absolute start to their own monotonic clock, so they share one timeline (to the accuracy of their
-//! clock synchronisation, e.g. NTP or PTP, when on different machines).
+//! How the hosts agree on a start is in [`super::start`].
 
-use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
@@ -28,16 +22,15 @@ use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
 
 use super::config::host_config;
-use super::link::{declare_inbound, unix_now_ns, LinkStats, TopicOut, ZenohOutbound};
+use super::peers::{last_chunk, Peer, Shared};
+use super::publish::{TopicOut, ZenohOutbound};
+use super::subscribe::{declare_inbound, LinkStats};
 use crate::graph::Graph;
 use crate::runtime::ClockMode;
-use crate::time::Time;
 use crate::transport::{HostNetwork, Inbound, NetworkError, Outbound, Start, Topic};
 
-/// How far ahead of the leader's clock the start is fixed, so every host learns it in time.
-pub const START_MARGIN: Duration = Duration::from_millis(500);
-const POLL: Duration = Duration::from_millis(20);
-const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+/// How often a host waiting for the others looks again.
+pub(super) const POLL: Duration = Duration::from_millis(20);
 
 /// How long a host waits for the others.
 #[derive(Clone, Copy, Debug)]
@@ -46,7 +39,9 @@ pub struct HostOptions {
     pub start_timeout: Duration,
     /// For the other hosts to finish after this one has (so samples in flight arrive).
     pub finish_timeout: Duration,
-    /// Publish without zenoh's batching (lower latency at high rates).
+    /// Publish every sample in a batch of its own. Off by default: zenoh batches only under
+    /// back-pressure, so latency is the same when the link keeps up, and a stalled sender queues
+    /// samples in batches instead of dropping them when its few batch slots are full.
     pub express: bool,
 }
 
@@ -55,120 +50,20 @@ impl Default for HostOptions {
         HostOptions {
             start_timeout: Duration::from_secs(60),
             finish_timeout: Duration::from_secs(5),
-            express: true,
+            express: false,
         }
     }
 }
 
-#[derive(Debug)]
-struct Peer {
-    present: Arc<AtomicBool>,
-    done: bool,
-    lost: u32,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Agreement {
-    start_unix_ns: u64,
-    sim: bool,
-}
-
-impl Agreement {
-    fn to_bytes(self) -> [u8; 9] {
-        let mut b = [0; 9];
-        b[..8].copy_from_slice(&self.start_unix_ns.to_le_bytes());
-        b[8] = u8::from(self.sim);
-        b
-    }
-    fn from_bytes(b: &[u8]) -> Option<Agreement> {
-        let start = u64::from_le_bytes(b.get(..8)?.try_into().ok()?);
-        let sim = match b.get(8)? {
-            0 => false,
-            1 => true,
-            _ => return None,
-        };
-        (b.len() == 9).then_some(Agreement {
-            start_unix_ns: start,
-            sim,
-        })
-    }
-}
-
-/// State the zenoh callbacks share with the host.
-#[derive(Debug)]
-struct Shared {
-    peers: Mutex<BTreeMap<String, Peer>>,
-    agreed: Mutex<Option<Agreement>>,
-    origin: OnceLock<Instant>,
-    events: Mutex<Vec<String>>,
-    topics: Mutex<Vec<Topic>>,
-}
-
-impl Shared {
-    /// "at graph time 1.234 s", once the timeline has started.
-    fn when(&self) -> String {
-        match self.origin.get() {
-            Some(o) => format!(
-                " at graph time {:.3} s",
-                Instant::now().saturating_duration_since(*o).as_secs_f64()
-            ),
-            None => " before the start".into(),
-        }
-    }
-
-    fn on_host_token(&self, host: &str, kind: SampleKind) {
-        let Ok(mut peers) = self.peers.lock() else {
-            return;
-        };
-        let Some(peer) = peers.get_mut(host) else {
-            return;
-        };
-        match kind {
-            SampleKind::Put => {
-                peer.present.store(true, Ordering::Relaxed);
-                if peer.lost > 0 {
-                    let e = format!("host `{host}` is back{}", self.when());
-                    tracing::warn!("{e}");
-                    self.record(e);
-                } else {
-                    tracing::info!("host `{host}` is present");
-                }
-            }
-            SampleKind::Delete => {
-                peer.present.store(false, Ordering::Relaxed);
-                if peer.done {
-                    tracing::info!("host `{host}` finished");
-                } else {
-                    peer.lost += 1;
-                    let e = format!("host `{host}` was lost{}", self.when());
-                    tracing::warn!("{e}; the inputs it feeds go stale after their max_age");
-                    self.record(e);
-                }
-            }
-        }
-    }
-
-    fn record(&self, event: String) {
-        if let Ok(mut ev) = self.events.lock() {
-            ev.push(event);
-        }
-    }
-}
-
-/// The last chunk of a key expression (a host name in `…/@host/<name>`).
-fn last_chunk(key: &str) -> &str {
-    key.rsplit('/').next().unwrap_or(key)
-}
-
-struct Inner {
-    session: Session,
-    graph: String,
-    name: String,
+pub(super) struct Inner {
+    pub session: Session,
+    pub graph: String,
+    pub name: String,
     /// Every host that runs a component, this one included, sorted (the first is the leader).
-    hosts: Vec<String>,
-    options: HostOptions,
-    shared: Arc<Shared>,
-    outs: Mutex<Vec<Arc<TopicOut>>>,
+    pub hosts: Vec<String>,
+    pub options: HostOptions,
+    pub shared: Arc<Shared>,
+    pub outs: Mutex<Vec<Arc<TopicOut>>>,
     links: Mutex<Vec<Arc<Mutex<LinkStats>>>>,
     tokens: Mutex<Vec<LivelinessToken>>,
     _watchers: Vec<Subscriber<()>>,
@@ -178,10 +73,10 @@ struct Inner {
 /// A host's zenoh side; cheap to clone (the runtime holds one, `myoflow run` another for the summary).
 #[derive(Clone)]
 pub struct ZenohHost {
-    inner: Arc<Inner>,
+    pub(super) inner: Arc<Inner>,
 }
 
-fn open_err(host: &str, e: impl std::fmt::Display) -> NetworkError {
+pub(super) fn open_err(host: &str, e: impl std::fmt::Display) -> NetworkError {
     NetworkError::Open {
         host: host.into(),
         message: e.to_string(),
@@ -216,14 +111,7 @@ impl ZenohHost {
         let peers = hosts
             .iter()
             .filter(|h| *h != host)
-            .map(|h| {
-                let peer = Peer {
-                    present: Arc::new(AtomicBool::new(false)),
-                    done: false,
-                    lost: 0,
-                };
-                (h.clone(), peer)
-            })
+            .map(|h| (h.clone(), Peer::new()))
             .collect();
         let shared = Arc::new(Shared {
             peers: Mutex::new(peers),
@@ -320,7 +208,7 @@ impl ZenohHost {
     }
 
     /// The hosts not present now.
-    fn missing(&self) -> Vec<String> {
+    pub(super) fn missing(&self) -> Vec<String> {
         let peers = self.inner.shared.peers.lock();
         peers
             .map(|p| {
@@ -332,7 +220,7 @@ impl ZenohHost {
             .unwrap_or_default()
     }
 
-    fn declare_token(&self, kind: &str) -> Result<(), NetworkError> {
+    pub(super) fn declare_token(&self, kind: &str) -> Result<(), NetworkError> {
         let key = format!("myoflow/{}/@{kind}/{}", self.inner.graph, self.inner.name);
         let token = self
             .inner
@@ -350,51 +238,7 @@ impl ZenohHost {
         Ok(())
     }
 
-    /// Whether another process runs this host (its token stays live for longer than a lease, the
-    /// time a killed predecessor's token may linger).
-    fn already_running(&self) -> bool {
-        let key = format!("myoflow/{}/@host/{}", self.inner.graph, self.inner.name);
-        let until = Instant::now() + Duration::from_millis(1500);
-        loop {
-            let Ok(replies) = self
-                .inner
-                .session
-                .liveliness()
-                .get(&key)
-                .timeout(QUERY_TIMEOUT)
-                .wait()
-            else {
-                return false;
-            };
-            let found = replies.recv().is_ok_and(|r| r.result().is_ok());
-            if !found || Instant::now() > until {
-                return found;
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-
-    /// The start some host already knows, if any.
-    fn query_start(&self) -> Option<Agreement> {
-        let key = format!("myoflow/{}/@start", self.inner.graph);
-        let replies = self
-            .inner
-            .session
-            .get(&key)
-            .timeout(QUERY_TIMEOUT)
-            .wait()
-            .ok()?;
-        while let Ok(reply) = replies.recv() {
-            if let Ok(sample) = reply.result() {
-                if let Some(a) = Agreement::from_bytes(&sample.payload().to_bytes()) {
-                    return Some(a);
-                }
-            }
-        }
-        None
-    }
-
-    fn linked_unmatched(&self) -> Vec<String> {
+    pub(super) fn linked_unmatched(&self) -> Vec<String> {
         let outs = self.inner.outs.lock();
         outs.map(|o| {
             o.iter()
@@ -484,107 +328,7 @@ impl HostNetwork for ZenohHost {
     }
 
     fn start(&mut self, clock: ClockMode, abort: &AtomicBool) -> Result<Start, NetworkError> {
-        let sim = clock == ClockMode::Sim;
-        let inner = &self.inner;
-        if self.already_running() {
-            return Err(open_err(
-                &inner.name,
-                "another process already runs this host of the graph",
-            ));
-        }
-        let outs: Vec<Arc<TopicOut>> = inner.outs.lock().map(|o| o.clone()).unwrap_or_default();
-        for out in &outs {
-            out.declare(&inner.session, sim, inner.options.express)?;
-        }
-        self.declare_token("host")?;
-        let began = Instant::now();
-        let deadline = began + inner.options.start_timeout;
-        let timeout = |missing: Vec<String>| NetworkError::StartTimeout {
-            waited_s: began.elapsed().as_secs_f64(),
-            missing: missing
-                .iter()
-                .map(|m| format!("`{m}`"))
-                .collect::<Vec<_>>()
-                .join(", "),
-        };
-        let leader = inner.hosts.first() == Some(&inner.name);
-        let (agreement, late) = loop {
-            if abort.load(Ordering::Relaxed) {
-                return Err(NetworkError::Aborted);
-            }
-            if let Some(a) = self.query_start() {
-                break (a, a.start_unix_ns < unix_now_ns());
-            }
-            if leader && self.missing().is_empty() {
-                let a = Agreement {
-                    start_unix_ns: unix_now_ns() + START_MARGIN.as_nanos() as u64,
-                    sim,
-                };
-                break (a, false);
-            }
-            if Instant::now() > deadline {
-                return Err(timeout(self.missing()));
-            }
-            std::thread::sleep(POLL);
-        };
-        if agreement.sim != sim {
-            return Err(open_err(
-                &inner.name,
-                format!(
-                    "the other hosts run with `--clock {}` and this one with `--clock {}`; give every host the same clock",
-                    if agreement.sim { "sim" } else { "wall" },
-                    if sim { "sim" } else { "wall" }
-                ),
-            ));
-        }
-        if let Ok(mut a) = inner.shared.agreed.lock() {
-            *a = Some(agreement);
-        }
-        // Before the first sample: every host here and every cross-host link connected. A host
-        // joining late waits only briefly (the hosts missing now may never come back).
-        let ready_by = if late {
-            Instant::now() + Duration::from_secs(1)
-        } else {
-            deadline
-        };
-        while !(self.missing().is_empty() && self.linked_unmatched().is_empty()) {
-            if abort.load(Ordering::Relaxed) {
-                return Err(NetworkError::Aborted);
-            }
-            if Instant::now() > ready_by {
-                if late {
-                    break;
-                }
-                let mut m = self.missing();
-                m.extend(
-                    self.linked_unmatched()
-                        .into_iter()
-                        .map(|k| format!("subscriber of {k}")),
-                );
-                return Err(timeout(m));
-            }
-            std::thread::sleep(POLL);
-        }
-        let now_unix = unix_now_ns();
-        let now = Instant::now();
-        let origin = if agreement.start_unix_ns >= now_unix {
-            now + Duration::from_nanos(agreement.start_unix_ns - now_unix)
-        } else {
-            now.checked_sub(Duration::from_nanos(now_unix - agreement.start_unix_ns))
-                .unwrap_or(now)
-        };
-        let _ = inner.shared.origin.set(origin);
-        let join_at = if late && !sim {
-            let t = Time(now_unix.saturating_sub(agreement.start_unix_ns));
-            tracing::warn!(
-                "host `{}` joins a run under way at graph time {t}",
-                inner.name
-            );
-            t
-        } else {
-            Time::ZERO
-        };
-        Ok(Start { origin, join_at })
+        self.agree(clock, abort)
     }
 
     fn finish(&mut self) {

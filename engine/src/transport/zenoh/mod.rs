@@ -9,13 +9,18 @@
 
 mod config;
 mod host;
-mod link;
+mod peers;
+mod publish;
 mod report;
+mod start;
+mod subscribe;
 pub mod tools;
 pub mod wire;
 
 pub use config::{host_config, tool_config, Endpoints, EMBEDDED_DEFAULTS};
-pub use host::{HostOptions, ZenohHost, START_MARGIN};
-pub use link::{declare_inbound, unix_now_ns, LinkStats, TopicOut, ZenohInbound, ZenohOutbound};
+pub use host::{HostOptions, ZenohHost};
+pub use publish::{unix_now_ns, TopicOut, ZenohOutbound};
+pub use start::START_MARGIN;
+pub use subscribe::{declare_inbound, LinkStats, ZenohInbound};
 /// The zenoh crate this transport is built on, for tools and tests that talk to it directly.
 pub use zenoh as zenoh_crate;

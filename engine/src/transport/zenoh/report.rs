@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::link::LinkStats;
+use super::subscribe::LinkStats;
 use crate::runtime::Percentiles;
 
 fn us(ns: u64) -> String {
