@@ -3,7 +3,10 @@
 use std::process::{Command, Output};
 
 fn myoflow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_myoflow")).args(args).output().expect("myoflow runs")
+    Command::new(env!("CARGO_BIN_EXE_myoflow"))
+        .args(args)
+        .output()
+        .expect("myoflow runs")
 }
 
 fn stdout(o: &Output) -> String {
@@ -20,7 +23,10 @@ fn run_prints_a_per_component_summary() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.contains("graph `demo`: 1.000 s simulated"), "{out}");
-    assert!(out.contains("step mean") && out.contains("envelope") && out.contains("400 Hz"), "{out}");
+    assert!(
+        out.contains("step mean") && out.contains("envelope") && out.contains("400 Hz"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -32,7 +38,11 @@ fn check_reports_errors_with_file_and_line_and_fails() {
     let o = myoflow(&["check", "graphs/demo.toml", bad.to_str().unwrap()]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(!o.status.success());
-    assert!(stdout(&o).contains("graphs/demo.toml: ok"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("graphs/demo.toml: ok"),
+        "{}",
+        stdout(&o)
+    );
     let err = stderr(&o);
     assert!(err.contains("bad.toml:6:"), "{err}");
     assert!(err.contains("unknown field `cutof_hz`"), "{err}");
@@ -56,11 +66,21 @@ fn list_and_describe_show_the_registry() {
     assert!(stdout(&o).contains("filter.butterworth"), "{}", stdout(&o));
     let o = myoflow(&["describe", "math.gain"]);
     let text = stdout(&o);
-    assert!(text.contains("channels") && text.contains("default 1"), "{text}");
-    assert!(text.contains("in   in") && text.contains("f64[1]"), "{text}");
+    assert!(
+        text.contains("channels") && text.contains("default 1"),
+        "{text}"
+    );
+    assert!(
+        text.contains("in   in") && text.contains("f64[1]"),
+        "{text}"
+    );
     let o = myoflow(&["describe", "filter.butterwort"]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("did you mean filter.butterworth"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("did you mean filter.butterworth"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -12,8 +12,17 @@ fn run_demo(seed: Option<u64>) -> (Vec<u64>, String) {
     let plan = Plan::from_graph(&graph).unwrap();
     let mut rt = Runtime::build(&graph, &plan, &registry, seed).unwrap();
     let taps = ["envelope.out", "rms.out", "arm_command.out"].map(|p| rt.tap(p).unwrap());
-    let report = rt.run(RunOptions { clock: ClockMode::Sim, duration: Some(Span::from_secs(2)) }).unwrap();
-    let bits = taps.iter().flat_map(|t| t.samples()).map(|(_, v)| v[0].to_bits()).collect();
+    let report = rt
+        .run(RunOptions {
+            clock: ClockMode::Sim,
+            duration: Some(Span::from_secs(2)),
+        })
+        .unwrap();
+    let bits = taps
+        .iter()
+        .flat_map(|t| t.samples())
+        .map(|(_, v)| v[0].to_bits())
+        .collect();
     (bits, report.table())
 }
 
@@ -25,7 +34,10 @@ fn the_demo_graph_is_deterministic_for_a_seed() {
     assert!(a == b, "two runs with the same seed differ");
     let (c, _) = run_demo(Some(99));
     assert!(a != c, "another seed gives other noise");
-    assert!(table.contains("emg_noise") && table.contains("1 kHz"), "{table}");
+    assert!(
+        table.contains("emg_noise") && table.contains("1 kHz"),
+        "{table}"
+    );
 }
 
 #[test]

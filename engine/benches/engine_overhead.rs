@@ -11,8 +11,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use myoflow_engine::{
-    load_str, BuildEnv, BuildError, ClockMode, Component, ComponentError, ComponentKind, Plan, Ports, Registry,
-    RunOptions, Runtime, Span, StepContext,
+    load_str, BuildEnv, BuildError, ClockMode, Component, ComponentError, ComponentKind, Plan,
+    Ports, Registry, RunOptions, Runtime, Span, StepContext,
 };
 use schemars::JsonSchema;
 use serde::Deserialize;
@@ -23,7 +23,11 @@ struct Copy1;
 struct NoParams {}
 impl Component for Copy1 {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        let x = if ctx.is_connected(0) { ctx.input_scalar(0) } else { ctx.tick() as f64 };
+        let x = if ctx.is_connected(0) {
+            ctx.input_scalar(0)
+        } else {
+            ctx.tick() as f64
+        };
         ctx.set_scalar(0, x + 1.0);
         Ok(())
     }
@@ -33,7 +37,9 @@ impl ComponentKind for Copy1 {
     const KIND: &'static str = "bench.copy";
     const DOC: &'static str = "out = in + 1";
     fn ports(_: &NoParams) -> Result<Ports, BuildError> {
-        Ok(Ports::new().optional_input("in", 1, "x").output("out", 1, "x + 1"))
+        Ok(Ports::new()
+            .optional_input("in", 1, "x")
+            .output("out", 1, "x + 1"))
     }
     fn build(_: NoParams, _: &BuildEnv) -> Result<Self, BuildError> {
         Ok(Copy1)
@@ -59,7 +65,10 @@ fn measure(graph: &str, seconds: u64, reg: &Registry) -> (f64, u64) {
     let rt = Runtime::build(&g, &plan, reg, None).expect("buildable");
     let t0 = Instant::now();
     let report = rt
-        .run(RunOptions { clock: ClockMode::Sim, duration: Some(Span::from_secs(seconds)) })
+        .run(RunOptions {
+            clock: ClockMode::Sim,
+            duration: Some(Span::from_secs(seconds)),
+        })
         .expect("runs");
     let wall = t0.elapsed().as_secs_f64();
     (wall, report.components.iter().map(|c| c.steps).sum())
@@ -70,10 +79,16 @@ fn main() {
     reg.register::<Copy1>().expect("registers");
     let cases = [
         ("20 × 1 kHz chain", chain(20, &["1 kHz"])),
-        ("20 chain, 1 kHz → 400 Hz → 30 Hz", chain(20, &["1 kHz", "400 Hz", "30 Hz"])),
+        (
+            "20 chain, 1 kHz → 400 Hz → 30 Hz",
+            chain(20, &["1 kHz", "400 Hz", "30 Hz"]),
+        ),
     ];
     let seconds = 60;
-    println!("{:<36} {:>12} {:>14} {:>18} {:>12}", "graph (sim clock, 60 s simulated)", "steps", "wall [ms]", "per step [ns]", "speed-up");
+    println!(
+        "{:<36} {:>12} {:>14} {:>18} {:>12}",
+        "graph (sim clock, 60 s simulated)", "steps", "wall [ms]", "per step [ns]", "speed-up"
+    );
     for (name, graph) in &cases {
         let _ = measure(graph, 1, &reg); // warm-up
         let mut runs: Vec<(f64, u64)> = (0..5).map(|_| measure(graph, seconds, &reg)).collect();

@@ -362,7 +362,13 @@ mod tests {
 
     #[test]
     fn the_tick_clock_walks_the_same_grid_as_tick_time() {
-        for rate in [Rate::hz(30), Rate::hz(1000), Rate::hz(400), Rate::new(5, 2).unwrap(), Rate::hz(7)] {
+        for rate in [
+            Rate::hz(30),
+            Rate::hz(1000),
+            Rate::hz(400),
+            Rate::new(5, 2).unwrap(),
+            Rate::hz(7),
+        ] {
             let mut c = TickClock::new(rate);
             for k in 0..100_000 {
                 assert_eq!(c.time(), rate.tick_time(k), "{rate} tick {k}");

@@ -43,7 +43,7 @@ pub fn describe_entry(entry: &KindEntry) -> String {
                     .and_then(Value::as_str)
                     .unwrap_or("")
                     .replace('\n', " ");
-                s += &format!("  {name:<18} {ty:<16} {default:<22} {doc}\n");
+                s += &format!("  {name:<18} {ty:<20} {default:<22} {doc}\n");
             }
         }
         _ => s += "  (none)\n",
@@ -76,23 +76,36 @@ pub fn describe_entry(entry: &KindEntry) -> String {
     s
 }
 
-/// A short type name from a JSON schema property.
+/// A short type name from a JSON schema property: `number`, `integer|null`, `low|high`, `number|array`.
 fn type_of(p: &Value, root: &Value) -> String {
     if let Some(r) = p.get("$ref").and_then(Value::as_str) {
         let name = r.rsplit('/').next().unwrap_or(r);
-        if let Some(def) = root.get("$defs").and_then(|d| d.get(name)) {
-            if let Some(e) = def.get("enum").and_then(Value::as_array) {
-                return e
-                    .iter()
-                    .filter_map(Value::as_str)
-                    .collect::<Vec<_>>()
-                    .join("|");
+        return match root.get("$defs").and_then(|d| d.get(name)) {
+            Some(def) => type_of(def, root),
+            None => name.to_string(),
+        };
+    }
+    if let Some(e) = p.get("enum").and_then(Value::as_array) {
+        return e
+            .iter()
+            .map(|v| v.as_str().map_or_else(|| v.to_string(), String::from))
+            .collect::<Vec<_>>()
+            .join("|");
+    }
+    if let Some(c) = p.get("const") {
+        return c.as_str().map_or_else(|| c.to_string(), String::from);
+    }
+    for key in ["anyOf", "oneOf"] {
+        if let Some(variants) = p.get(key).and_then(Value::as_array) {
+            let mut names: Vec<String> = Vec::new();
+            for v in variants {
+                let t = type_of(v, root);
+                if !names.contains(&t) {
+                    names.push(t);
+                }
             }
-            if def.get("anyOf").is_some() {
-                return name.to_string();
-            }
+            return names.join("|");
         }
-        return name.to_string();
     }
     match p.get("type") {
         Some(Value::String(t)) => t.clone(),
@@ -101,9 +114,6 @@ fn type_of(p: &Value, root: &Value) -> String {
             .filter_map(Value::as_str)
             .collect::<Vec<_>>()
             .join("|"),
-        _ => p
-            .get("enum")
-            .map(|_| "enum".into())
-            .unwrap_or_else(|| "value".into()),
+        _ => "value".into(),
     }
 }

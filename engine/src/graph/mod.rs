@@ -12,6 +12,6 @@ mod source;
 pub use error::{GraphError, GraphErrors};
 pub use hosts::key_chunk_problem;
 pub use load::{load_file, load_str};
-pub use plugins::{load_file_with_plugins, load_graph_plugins, load_str_with_plugins};
 pub use model::{ComponentDecl, Graph, HostDecl, HostMode, Link, PortRef};
+pub use plugins::{load_file_with_plugins, load_graph_plugins, load_str_with_plugins};
 pub use source::{Location, SourceFile};

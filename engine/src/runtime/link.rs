@@ -227,7 +227,10 @@ mod tests {
     fn input(window: usize) -> InputState {
         let spec = InputSpec {
             name: "in".into(),
-            ty: PortType { elem: ElemType::F64, width: 1 },
+            ty: PortType {
+                elem: ElemType::F64,
+                width: 1,
+            },
             required: true,
             mode: InputMode::Value,
             doc: String::new(),
@@ -260,14 +263,24 @@ mod tests {
 
     #[test]
     fn hold_keeps_the_newest_sample_at_or_before_the_tick() {
-        let got = run(Resample::Hold, 4, &P250, &[0.0, 1.0, 3.0, 4.0, 7.0, 8.0, 13.0]);
+        let got = run(
+            Resample::Hold,
+            4,
+            &P250,
+            &[0.0, 1.0, 3.0, 4.0, 7.0, 8.0, 13.0],
+        );
         assert_eq!(got, vec![0.0, 0.0, 0.0, 10.0, 10.0, 20.0, 30.0]);
     }
 
     #[test]
     fn linear_interpolates_one_producer_period_late() {
         // At t the value is the producer signal at t − 4 ms: 10 ms → 6 ms → halfway between 10 and 20.
-        let got = run(Resample::Linear, 4, &P250, &[0.0, 2.0, 4.0, 5.0, 10.0, 11.0, 12.0]);
+        let got = run(
+            Resample::Linear,
+            4,
+            &P250,
+            &[0.0, 2.0, 4.0, 5.0, 10.0, 11.0, 12.0],
+        );
         assert_eq!(got, vec![0.0, 0.0, 0.0, 2.5, 15.0, 17.5, 20.0]);
     }
 
@@ -306,10 +319,16 @@ mod tests {
         assert_eq!(&inp.window_times[..3], &[Time(0), Time(MS), Time(2 * MS)]);
         buf.push(Time(3 * MS), &[3.0]);
         reader.read(&buf, Time(4 * MS), &mut inp);
-        assert_eq!((inp.window_len, inp.window_values[0], inp.new_samples), (1, 3.0, 1));
+        assert_eq!(
+            (inp.window_len, inp.window_values[0], inp.new_samples),
+            (1, 3.0, 1)
+        );
         reader.read(&buf, Time(5 * MS), &mut inp);
         assert_eq!((inp.window_len, inp.new_samples), (0, 0));
-        assert_eq!(inp.values[0], 3.0, "the value of a window input is its newest sample");
+        assert_eq!(
+            inp.values[0], 3.0,
+            "the value of a window input is its newest sample"
+        );
     }
 
     #[test]

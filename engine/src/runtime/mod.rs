@@ -101,9 +101,7 @@ impl Runtime {
             return Err(GraphError::BadHost {
                 at: decl.at.clone(),
                 host: host.into(),
-                message: format!(
-                    "no component runs on it; give components `host = \"{host}\"`"
-                ),
+                message: format!("no component runs on it; give components `host = \"{host}\"`"),
             }
             .into());
         }

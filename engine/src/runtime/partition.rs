@@ -242,9 +242,15 @@ impl Partition {
             feed.reader.read(buf, now, input);
         }
         // Step time from the TSC (a few ns per read); the wall clock's own time only where lateness needs it.
-        let started = if mode == ClockMode::Wall { Some(Instant::now()) } else { None };
+        let started = if mode == ClockMode::Wall {
+            Some(Instant::now())
+        } else {
+            None
+        };
         if let Some(started) = started {
-            node.stats.lateness_ns.saturating_record(clock.lateness_ns(now, started).max(1));
+            node.stats
+                .lateness_ns
+                .saturating_record(clock.lateness_ns(now, started).max(1));
         }
         let mut ctx = StepContext {
             now,
@@ -259,7 +265,11 @@ impl Partition {
         let timed = started.is_some() || node.clock.tick() % SIM_TIMING_EVERY == 0;
         let t0 = if timed { timer.raw() } else { 0 };
         let result = catch_unwind(AssertUnwindSafe(|| component.step(&mut ctx)));
-        let step_ns = if timed { timer.delta_as_nanos(t0, timer.raw()) } else { 0 };
+        let step_ns = if timed {
+            timer.delta_as_nanos(t0, timer.raw())
+        } else {
+            0
+        };
         node.stats.steps += 1;
         if timed {
             node.stats.record_step(step_ns);
