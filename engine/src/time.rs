@@ -75,11 +75,11 @@ impl Span {
 impl fmt::Display for Span {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let ns = self.0;
-        if ns % 1_000_000_000 == 0 {
+        if ns.is_multiple_of(1_000_000_000) {
             write!(f, "{} s", ns / 1_000_000_000)
-        } else if ns % 1_000_000 == 0 {
+        } else if ns.is_multiple_of(1_000_000) {
             write!(f, "{} ms", ns / 1_000_000)
-        } else if ns % 1_000 == 0 {
+        } else if ns.is_multiple_of(1_000) {
             write!(f, "{} us", ns / 1_000)
         } else {
             write!(f, "{ns} ns")
@@ -145,7 +145,7 @@ impl Rate {
 impl fmt::Display for Rate {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.den == 1 {
-            if self.num % 1000 == 0 {
+            if self.num.is_multiple_of(1000) {
                 write!(f, "{} kHz", self.num / 1000)
             } else {
                 write!(f, "{} Hz", self.num)
@@ -309,7 +309,7 @@ impl FromStr for Span {
         };
         let total = mantissa * ns_per_unit;
         let div = 10u128.pow(scale);
-        if total % div != 0 {
+        if !total.is_multiple_of(div) {
             return Err(TimeParseError::TooPrecise(text.to_string()));
         }
         let ns = total / div;

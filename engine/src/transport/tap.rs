@@ -5,10 +5,13 @@ use std::sync::{Arc, Mutex};
 use super::{Outbound, TransportError};
 use crate::time::Time;
 
+/// Recorded samples: time stamp and channels.
+type Samples = Arc<Mutex<Vec<(Time, Vec<f64>)>>>;
+
 /// The samples recorded from one output, shared with the runtime that fills it.
 #[derive(Clone, Debug, Default)]
 pub struct Tap {
-    samples: Arc<Mutex<Vec<(Time, Vec<f64>)>>>,
+    samples: Samples,
 }
 
 impl Tap {
@@ -31,7 +34,7 @@ impl Tap {
 }
 
 pub struct TapOut {
-    samples: Arc<Mutex<Vec<(Time, Vec<f64>)>>>,
+    samples: Samples,
 }
 
 impl Outbound for TapOut {
