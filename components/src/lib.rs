@@ -1,9 +1,11 @@
 //! myoflow's built-in components, one folder per kind group (the part before the dot in a graph's
 //! `kind = "filter.butterworth"`), one component per file.
 
+pub mod driver;
 pub mod dsp;
 pub mod estimator;
 pub mod filter;
+pub mod ik;
 pub mod kinematics;
 pub mod math;
 pub mod sink;
@@ -29,6 +31,9 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
+    reg.register::<ik::pa10_planar::Pa10PlanarIk>()?;
+    reg.register::<driver::pa10_sim::Pa10Sim>()?;
+    reg.register::<driver::gripper_sim::GripperSim>()?;
     Ok(())
 }
 

@@ -29,6 +29,31 @@ pub const PLANAR_FIXED: [(usize, f64); 4] = [
     (6, 0.0),
 ];
 
+/// Joint-angle limits ±θ_max of S1, S2, S3, E1, E2, W1, W2 (joints 1…7), rad: ±177°, ±94°, ±174°,
+/// ±137°, ±255°, ±165°, ±255°. Neither the paper nor `pa10.md` gives them; these are the PA10-7C
+/// figures of Mitsubishi Heavy Industries' specification sheet as quoted in the PA-10 literature.
+pub const JOINT_LIMITS_RAD: [f64; 7] = [
+    177.0 * DEG,
+    94.0 * DEG,
+    174.0 * DEG,
+    137.0 * DEG,
+    255.0 * DEG,
+    165.0 * DEG,
+    255.0 * DEG,
+];
+/// Joint speed limits of joints 1…7, rad/s: 57°/s (1 rad/s) for S1 and S2, 114°/s (2 rad/s) for S3
+/// and E1, 360°/s (2π rad/s) for E2, W1 and W2 (same source as [`JOINT_LIMITS_RAD`]).
+pub const JOINT_SPEED_LIMITS_RAD_S: [f64; 7] = [
+    1.0,
+    1.0,
+    2.0,
+    2.0,
+    std::f64::consts::TAU,
+    std::f64::consts::TAU,
+    std::f64::consts::TAU,
+];
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
 /// Eq. 27: T_{i−1,i} = Rz(q)·Tz(d)·Tx(a)·Rx(α) with a = 0.
 fn dh_transform(q: f64, alpha: f64, d: f64) -> Matrix4<f64> {
     let (cq, sq, ca, sa) = (q.cos(), q.sin(), alpha.cos(), alpha.sin());

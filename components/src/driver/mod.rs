@@ -1,0 +1,4 @@
+//! Drivers: the robot side of a graph (simulated here; a real driver keeps the same ports).
+
+pub mod gripper_sim;
+pub mod pa10_sim;

@@ -1,0 +1,219 @@
+//! `ik.pa10_planar`: the human → robot transform (eqs. 23–24) and the PA-10 planar inverse kinematics
+//! with the paper's branch choice (eqs. 25–26), as one component.
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::pa10::{
+    planar_inverse, planar_joints, robot_orientation, to_robot_frame, JOINT_LIMITS_RAD,
+};
+use crate::kinematics::{wrap_angle, P2};
+
+/// Turns the desired human hand position into the seven PA-10 joint commands (Artemiadis &
+/// Kyriakopoulos, section II.F).
+///
+/// Per tick:
+/// 1. eq. 23, with a scale and an offset the paper does not have (defaults 1 and 0, i.e. eq. 23 as
+///    printed): (X, Y) = `scale` · (x − x_ac, −(y − y_ac)) + `offset_m`;
+/// 2. eq. 24: Q = −(q1 + q2 + q3) + `orientation_offset_rad` (wrapped into (−π, π]); with `human_joints`
+///    unconnected, Q = `orientation_offset_rad`;
+/// 3. eqs. 25–26 ([`planar_inverse`]): q_R4 on the positive root (the elbow bends as the human's does) and
+///    q_R1 on the paper's negative root (for wrist points with Y′ ≥ 0; see [`planar_inverse`] for the
+///    mirrored side), q_R6 = −q_R1 − q_R4 + Q;
+/// 4. the planar form of eq. 22 fixes q_R2 = q_R3 = π/2 and q_R5 = 0 (any other value leaves the plane
+///    of eq. 22, so they are constants, not params); q_R7 only rolls the flange about its own axis and
+///    does not move the flange point, so it is the param `flange_roll_rad` (default 0 as in eq. 22).
+///
+/// Ports:
+/// - in `hand` (f64 × 2, m): the point the flange should go to, (x, y) in the tracker frame (the
+///   frame of [`crate::kinematics`]); the paper feeds its final hand estimate (x2, y2) here;
+/// - in `human_joints` (f64 × 3, rad, optional): the human q1, q2, q3 for eq. 24;
+/// - out `joints` (f64 × 7, rad): q_R1…q_R7 for the PA-10 driver;
+/// - out `target` (f64 × 3: m, m, rad): (X, Y, Q), the flange target in the robot base frame (the
+///   plane Z = 0.317 m), so a scorer can compare it with the driver's measured `hand`;
+/// - out `reachable` (bool × 1): the target was reached exactly and every joint is within the PA-10
+///   limits ([`JOINT_LIMITS_RAD`]).
+///
+/// Choices the paper leaves open:
+/// - an unreachable target (K of eq. 26 outside [−1, 1]: the wrist point farther than 0.93 m or closer
+///   than 0.03 m from the base) is clamped to the workspace boundary: the arm stretches (or folds)
+///   towards the point, the flange keeps the orientation Q, and `reachable` is false for that tick;
+/// - a solution with a joint outside the PA-10 limits is still sent (the driver clamps it to the limit)
+///   with `reachable` false, so the graph can count how often the robot could not follow;
+/// - a non-finite input (which the engine already drops, but a plugin may still produce through a
+///   finite-but-bad path) holds the last valid joints with `reachable` false; nothing is ever NaN;
+/// - before the first `hand` sample arrives nothing is published, so the driver holds its own rest pose.
+pub struct Pa10PlanarIk {
+    acromion: P2,
+    scale: f64,
+    offset: P2,
+    orientation_offset: f64,
+    flange_roll: f64,
+    /// The last valid joints, once there are any.
+    last: Option<[f64; 7]>,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Pa10PlanarIkParams {
+    /// (x_ac, y_ac) of eq. 23, the acromion in the tracker frame, m (default: the simulated subject's).
+    #[serde(default = "default_acromion")]
+    pub acromion_m: P2,
+    /// Scale from human to robot workspace applied after eq. 23 (1 = eq. 23 as printed).
+    #[serde(default = "unit")]
+    pub scale: f64,
+    /// Added to (X, Y) after the scale: where the human's acromion sits in the robot base frame, m.
+    #[serde(default)]
+    pub offset_m: P2,
+    /// Added to Q of eq. 24, rad.
+    #[serde(default)]
+    pub orientation_offset_rad: f64,
+    /// q_R7, the flange roll, rad.
+    #[serde(default)]
+    pub flange_roll_rad: f64,
+}
+
+fn default_acromion() -> P2 {
+    crate::kinematics::planar_arm::ArmGeometry::default().acromion_m
+}
+fn unit() -> f64 {
+    1.0
+}
+
+impl ComponentKind for Pa10PlanarIk {
+    type Params = Pa10PlanarIkParams;
+    const KIND: &'static str = "ik.pa10_planar";
+    const DOC: &'static str =
+        "Human hand position → PA-10 joint commands: axis transform (eqs. 23–24) and planar IK (eqs. 25–26).";
+
+    fn ports(p: &Pa10PlanarIkParams) -> Result<Ports, BuildError> {
+        check(p)?;
+        Ok(Ports::new()
+            .input(
+                "hand",
+                2,
+                "desired flange point (x, y) in the tracker frame, m",
+            )
+            .optional_input("human_joints", 3, "human q1, q2, q3 for eq. 24, rad")
+            .output("joints", 7, "PA-10 joint commands q_R1…q_R7, rad")
+            .output(
+                "target",
+                3,
+                "(X, Y, Q) flange target in the robot base frame, m, m, rad",
+            )
+            .bool_output(
+                "reachable",
+                1,
+                "the target is reached exactly within the joint limits",
+            ))
+    }
+
+    fn build(p: Pa10PlanarIkParams, _env: &BuildEnv) -> Result<Self, BuildError> {
+        check(&p)?;
+        Ok(Pa10PlanarIk {
+            acromion: p.acromion_m,
+            scale: p.scale,
+            offset: p.offset_m,
+            orientation_offset: p.orientation_offset_rad,
+            flange_roll: p.flange_roll_rad,
+            last: None,
+        })
+    }
+}
+
+fn check(p: &Pa10PlanarIkParams) -> Result<(), BuildError> {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !finite(&p.acromion_m) {
+        return Err(BuildError::param("acromion_m", "must be finite"));
+    }
+    if !(p.scale.is_finite() && p.scale > 0.0) {
+        return Err(BuildError::param("scale", "must be positive and finite"));
+    }
+    if !finite(&p.offset_m) {
+        return Err(BuildError::param("offset_m", "must be finite"));
+    }
+    if !p.orientation_offset_rad.is_finite() {
+        return Err(BuildError::param(
+            "orientation_offset_rad",
+            "must be finite",
+        ));
+    }
+    if !(p.flange_roll_rad.is_finite() && p.flange_roll_rad.abs() <= JOINT_LIMITS_RAD[6]) {
+        return Err(BuildError::param(
+            "flange_roll_rad",
+            format!(
+                "must be within ±{:.4} rad (the W2 limit)",
+                JOINT_LIMITS_RAD[6]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl Pa10PlanarIk {
+    /// (X, Y, Q) of eqs. 23–24 for a tracker-frame point and the human joint angles (if connected).
+    fn robot_target(&self, hand: P2, human: Option<[f64; 3]>) -> [f64; 3] {
+        let [x, y] = to_robot_frame(hand, self.acromion);
+        let q = match human {
+            Some(h) => robot_orientation(h, self.orientation_offset),
+            None => wrap_angle(self.orientation_offset),
+        };
+        [
+            self.scale * x + self.offset[0],
+            self.scale * y + self.offset[1],
+            q,
+        ]
+    }
+
+    /// The seven joints for a robot-frame target and whether it was reached within the limits.
+    fn solve(&self, target: [f64; 3]) -> ([f64; 7], bool) {
+        let ik = planar_inverse([target[0], target[1]], target[2]);
+        let mut joints = planar_joints(ik.joints);
+        joints[6] = self.flange_roll;
+        let within = joints
+            .iter()
+            .zip(JOINT_LIMITS_RAD)
+            .all(|(q, max)| q.abs() <= max);
+        (joints, !ik.clamped && within)
+    }
+}
+
+impl Component for Pa10PlanarIk {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if ctx.input_stamp(0).is_none() {
+            for o in 0..3 {
+                ctx.skip_output(o);
+            }
+            return Ok(());
+        }
+        let hand = [ctx.input(0)[0], ctx.input(0)[1]];
+        let human = ctx
+            .is_connected(1)
+            .then(|| [ctx.input(1)[0], ctx.input(1)[1], ctx.input(1)[2]]);
+        let target = self.robot_target(hand, human);
+        let (joints, reachable) = self.solve(target);
+        let valid = target.iter().chain(joints.iter()).all(|v| v.is_finite());
+        if valid {
+            self.last = Some(joints);
+            ctx.set_output(0, &joints);
+            ctx.set_output(1, &target);
+            ctx.set_bool(2, 0, reachable);
+        } else if let Some(last) = self.last {
+            ctx.set_output(0, &last);
+            ctx.skip_output(1);
+            ctx.set_bool(2, 0, false);
+        } else {
+            ctx.skip_output(0);
+            ctx.skip_output(1);
+            ctx.set_bool(2, 0, false);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[path = "pa10_planar_tests.rs"]
+mod tests;
