@@ -4,6 +4,7 @@ mod check;
 mod describe;
 mod dot;
 mod echo;
+mod fit;
 mod list;
 mod run;
 mod topics;
@@ -46,6 +47,8 @@ pub enum Command {
     Echo(echo::EchoArgs),
     /// List the topics the running hosts of split graphs publish.
     Topics(topics::TopicsArgs),
+    /// Identify a model from a recording: `myoflow fit armax RECORDING.csv …`.
+    Fit(fit::FitArgs),
 }
 
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -57,6 +60,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Describe { kind, plugins } => describe::describe(&kind, &plugins),
         Command::Echo(args) => echo::echo(args),
         Command::Topics(args) => topics::topics(args),
+        Command::Fit(args) => fit::fit(args),
     }
 }
 

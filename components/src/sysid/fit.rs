@@ -14,15 +14,20 @@
 //!    ([`poly::reflect_into_unit_circle`]), so the predictor 1/C stays stable throughout; roots on the
 //!    circle are pulled in to modulus [`C_MAX_ROOT_MODULUS`].
 //! 3. **Stop** when an accepted step lowers V by less than `tolerance` relative to V, when no λ up to
-//!    10⁸ lowers V (a minimum to working precision), or after `max_iterations`.
+//!    10⁸ lowers V (a minimum to working precision), or after `max_iterations` (see [`super::lm`]).
+//! 4. With [`Focus::Simulation`], steps 2–3 are skipped: A and B are fitted on the free-run
+//!    simulation error instead and C re-estimated for them ([`super::simulation`]).
 //!
 //! The data are used as given (no detrending; see [`super::identify`] for that).
 
 use thiserror::Error;
 
 use super::armax::{Armax, Orders};
-use super::lsq::{GramBuilder, NormalEquations};
+use super::lm::{levenberg_marquardt, LmProblem, LmResult};
+use super::lsq::NormalEquations;
 use super::poly;
+use super::regressors::{normal_equations, with_step, zero_model};
+use super::simulation;
 
 /// The largest root modulus C may have during and after a fit.
 pub const C_MAX_ROOT_MODULUS: f64 = 0.999;
@@ -38,23 +43,54 @@ pub struct PemOptions {
     /// max(na, nb) + 2·nc + 4 — long enough for the C roots of modulus ≲ 0.7 that physical noise
     /// models have to have decayed, short enough to keep the start cheap.
     pub long_arx_order: Option<usize>,
+    /// What the fit optimises, see [`Focus`].
+    pub focus: Focus,
 }
 
 impl Default for PemOptions {
     fn default() -> PemOptions {
         PemOptions {
             max_iterations: 100,
-            tolerance: 1e-8,
+            tolerance: 1e-4,
             long_arx_order: None,
+            focus: Focus::Prediction,
         }
     }
+}
+
+/// What the fit optimises (MATLAB's `armax` calls this option `Focus` too).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Focus {
+    /// The one-step prediction error V — PEM proper, the paper's "quadratic prediction error
+    /// criterion", statistically efficient when the data follow the ARMAX structure.
+    Prediction,
+    /// A and B minimise the free-run simulation error ‖y − (B/A) u‖² instead, and C is estimated
+    /// for them afterwards (see [`super::simulation`]). For data whose
+    /// output is smooth and nearly noise-free compared with its sample rate, where one-step
+    /// prediction is won by extrapolating y alone and says little about B/A — the case of a joint
+    /// angle sampled at 1 kHz — and for models that will run free, as `estimator.armax` does.
+    Simulation,
+}
+
+/// Which part of the fit is running.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FitStage {
+    /// The Hannan–Rissanen start has been computed (iteration 0).
+    Start,
+    /// Levenberg–Marquardt on the one-step prediction error.
+    Prediction,
+    /// Levenberg–Marquardt on the free-run simulation error (`Focus::Simulation`).
+    Simulation,
 }
 
 /// Reported to the progress callback after the start (iteration 0) and every iteration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitProgress {
+    pub stage: FitStage,
+    /// Accepted steps so far in this stage.
     pub iteration: usize,
-    /// V(θ) after this iteration.
+    /// The stage's criterion after this iteration: V for the start and prediction stages, the
+    /// mean squared simulation error for the simulation stage.
     pub cost: f64,
     /// The Levenberg–Marquardt damping of the accepted step (0 at the start).
     pub lambda: f64,
@@ -89,7 +125,18 @@ pub struct PemEstimate {
     pub cost: f64,
     /// V of the Hannan–Rissanen start.
     pub start_cost: f64,
-    /// Accepted Levenberg–Marquardt steps.
+    /// Accepted Levenberg–Marquardt steps of the prediction stage.
+    pub iterations: usize,
+    pub stop: StopReason,
+    /// The simulation stage, with `Focus::Simulation`.
+    pub simulation: Option<SimulationFit>,
+}
+
+/// How the simulation stage of a `Focus::Simulation` fit went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationFit {
+    /// The mean squared free-run simulation error at its optimum.
+    pub cost: f64,
     pub iterations: usize,
     pub stop: StopReason,
 }
@@ -158,8 +205,8 @@ pub fn check_data(y: &[f64], u: &[&[f64]], orders: Orders) -> Result<(), FitErro
     Ok(())
 }
 
-/// Fits an ARMAX model of the given orders to output `y` and inputs `u` by PEM (see the module
-/// doc), reporting progress through `progress`.
+/// Fits an ARMAX model of the given orders to output `y` and inputs `u` (see the module doc),
+/// reporting progress through `progress`.
 pub fn pem(
     y: &[f64],
     u: &[&[f64]],
@@ -168,73 +215,78 @@ pub fn pem(
     progress: &mut dyn FnMut(&FitProgress),
 ) -> Result<PemEstimate, FitError> {
     check_data(y, u, orders)?;
-    let mut model = hannan_rissanen(y, u, orders, options)?;
-    poly::reflect_into_unit_circle(&mut model.c, C_MAX_ROOT_MODULUS);
-    let t0 = orders.first_predicted();
-    let m = (y.len() - t0) as f64;
-
-    let mut eps = vec![0.0; y.len()];
-    let mut trial_eps = vec![0.0; y.len()];
-    let mut cost = model.prediction_errors(y, u, &mut eps) / m;
-    let start_cost = cost;
+    let mut start = hannan_rissanen(y, u, orders, options)?;
+    poly::reflect_into_unit_circle(&mut start.c, C_MAX_ROOT_MODULUS);
+    let problem = Prediction { y, u, orders };
+    let start_cost = problem.cost(&start, &mut vec![0.0; y.len()]);
     progress(&FitProgress {
+        stage: FitStage::Start,
         iteration: 0,
-        cost,
+        cost: start_cost,
         lambda: 0.0,
     });
-    let mut lambda = 1e-4;
-    let mut stop = StopReason::MaxIterations;
-    let mut iterations = 0;
-    while iterations < options.max_iterations && orders.nc > 0 {
-        iterations += 1;
-        let ne = normal_equations(y, u, Some(&eps), orders, t0, &model.c, &eps);
-        let accepted = loop {
-            let delta = ne.solve(lambda).ok_or(FitError::Singular {
-                stage: "Levenberg–Marquardt",
-            })?;
-            let mut candidate = with_step(&model, delta.as_slice());
-            poly::reflect_into_unit_circle(&mut candidate.c, C_MAX_ROOT_MODULUS);
-            let trial = candidate.prediction_errors(y, u, &mut trial_eps) / m;
-            if trial.is_finite() && trial < cost {
-                break Some((candidate, trial));
-            }
-            lambda *= 10.0;
-            if lambda > 1e8 {
-                break None;
-            }
-        };
-        let Some((candidate, trial)) = accepted else {
-            // The attempt took no step; `iterations` counts accepted steps.
-            iterations -= 1;
-            stop = StopReason::NoDescent;
-            break;
-        };
-        let decrease = (cost - trial) / cost;
-        model = candidate;
-        cost = trial;
-        std::mem::swap(&mut eps, &mut trial_eps);
-        progress(&FitProgress {
-            iteration: iterations,
-            cost,
-            lambda,
-        });
-        lambda = (lambda / 10.0).max(1e-12);
-        if decrease < options.tolerance {
-            stop = StopReason::Converged;
-            break;
+    let result = if orders.nc == 0 || options.focus == Focus::Simulation {
+        // ARX: the least-squares start already minimises V. Simulation focus: the simulation stage
+        // has a start of its own and replaces C, so a prediction iteration would be wasted.
+        LmResult {
+            model: start,
+            cost: start_cost,
+            iterations: 0,
+            stop: StopReason::Converged,
         }
-    }
-    if orders.nc == 0 {
-        // ARX: the least-squares start already minimises V.
-        stop = StopReason::Converged;
-    }
-    Ok(PemEstimate {
-        model,
-        cost,
+    } else {
+        levenberg_marquardt(
+            &problem,
+            start,
+            y.len(),
+            options.max_iterations,
+            options.tolerance,
+            FitStage::Prediction,
+            progress,
+        )?
+    };
+    let mut estimate = PemEstimate {
+        model: result.model,
+        cost: result.cost,
         start_cost,
-        iterations,
-        stop,
-    })
+        iterations: result.iterations,
+        stop: result.stop,
+        simulation: None,
+    };
+    if options.focus == Focus::Simulation {
+        let sim = simulation::refine(y, u, orders, options, progress)?;
+        estimate.cost = problem.cost(&sim.model, &mut vec![0.0; y.len()]);
+        estimate.model = sim.model;
+        estimate.simulation = Some(SimulationFit {
+            cost: sim.cost,
+            iterations: sim.iterations,
+            stop: sim.stop,
+        });
+    }
+    Ok(estimate)
+}
+
+/// The one-step prediction-error criterion: r = ε, ψ = φ / C.
+struct Prediction<'a> {
+    y: &'a [f64],
+    u: &'a [&'a [f64]],
+    orders: Orders,
+}
+
+impl LmProblem for Prediction<'_> {
+    fn cost(&self, model: &Armax, r: &mut [f64]) -> f64 {
+        let m = (self.y.len() - self.orders.first_predicted()) as f64;
+        model.prediction_errors(self.y, self.u, r) / m
+    }
+    fn normal_equations(&self, model: &Armax, eps: &[f64]) -> NormalEquations {
+        let t0 = self.orders.first_predicted();
+        normal_equations(self.y, self.u, Some(eps), self.orders, t0, &model.c, eps)
+    }
+    fn step(&self, model: &Armax, delta: &[f64]) -> Armax {
+        let mut candidate = with_step(model, delta);
+        poly::reflect_into_unit_circle(&mut candidate.c, C_MAX_ROOT_MODULUS);
+        candidate
+    }
 }
 
 /// The Hannan–Rissanen start: a long ARX for ê, then least squares on [−y, u, ê] lags.
@@ -283,146 +335,9 @@ fn hannan_rissanen(
     Ok(with_step(&zero_model(orders, u.len()), &full))
 }
 
-/// The model with A = C = 1 and B = 0 at these orders.
-fn zero_model(o: Orders, inputs: usize) -> Armax {
-    let mut a = vec![0.0; o.na + 1];
-    a[0] = 1.0;
-    let mut c = vec![0.0; o.nc + 1];
-    c[0] = 1.0;
-    Armax {
-        a,
-        b: vec![vec![0.0; o.nb]; inputs],
-        c,
-        nk: o.nk,
-    }
-}
-
-/// `model` with θ + δ, δ in the θ order of the module doc.
-fn with_step(model: &Armax, delta: &[f64]) -> Armax {
-    let mut out = model.clone();
-    let mut k = 0;
-    for coeff in out.a[1..]
-        .iter_mut()
-        .chain(out.b.iter_mut().flatten())
-        .chain(out.c[1..].iter_mut())
-    {
-        *coeff += delta[k];
-        k += 1;
-    }
-    debug_assert_eq!(k, delta.len());
-    out
-}
-
-/// The normal equations of regressing `rhs(t)` on ψ(t) = φ(t) / C(q) over t = t_from … N−1, with
-/// φ(t) = [−y(t−1…t−na), uᵢ(t−nk…t−nk−nb+1) per input, w(t−1…t−nc)] (no w columns without `w`)
-/// and the filter starting from rest (ψ = 0 before t_from): ψ(t) = φ(t) − Σ cᵢ ψ(t−i).
-/// `c = [1.0]` gives the plain regression on φ.
-fn normal_equations(
-    y: &[f64],
-    u: &[&[f64]],
-    w: Option<&[f64]>,
-    o: Orders,
-    t_from: usize,
-    c: &[f64],
-    rhs: &[f64],
-) -> NormalEquations {
-    let nc = if w.is_some() { o.nc } else { 0 };
-    let p = o.na + u.len() * o.nb + nc;
-    let nf = c.len() - 1;
-    let mut builder = GramBuilder::new(p, nf);
-    for t in t_from..y.len() {
-        let (history, row) = builder.next_row();
-        fill_row(row, y, u, w, o, nc, t);
-        for (i, ci) in c[1..].iter().enumerate() {
-            // ψ(t − 1 − i) is the (i + 1)-th newest history row.
-            subtract_scaled(row, *ci, &history[(nf - 1 - i) * p..(nf - i) * p]);
-        }
-        builder.commit(rhs[t]);
-    }
-    builder.finish()
-}
-
-/// x ← x − a·v. A function of its own so the compiler knows `x` and `v` do not overlap, and
-/// vectorises it (inlined, that knowledge was lost and the loop stayed scalar).
-#[inline(never)]
-fn subtract_scaled(x: &mut [f64], a: f64, v: &[f64]) {
-    for (x, v) in x.iter_mut().zip(v) {
-        *x -= a * v;
-    }
-}
-
-/// Writes φ(t) (see [`normal_equations`]) into `row`, in the θ order of the module doc.
-fn fill_row(
-    row: &mut [f64],
-    y: &[f64],
-    u: &[&[f64]],
-    w: Option<&[f64]>,
-    o: Orders,
-    nc: usize,
-    t: usize,
-) {
-    let (ay, rest) = row.split_at_mut(o.na);
-    for (r, v) in ay.iter_mut().zip(y[t - o.na..t].iter().rev()) {
-        *r = -v;
-    }
-    let (bu, cw) = rest.split_at_mut(u.len() * o.nb);
-    for (chunk, ui) in bu.chunks_exact_mut(o.nb).zip(u) {
-        for (r, v) in chunk
-            .iter_mut()
-            .zip(ui[t + 1 - o.nk - o.nb..=t - o.nk].iter().rev())
-        {
-            *r = *v;
-        }
-    }
-    if let Some(w) = w {
-        for (r, v) in cw.iter_mut().zip(w[t - nc..t].iter().rev()) {
-            *r = *v;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_row_holds_the_lags_in_theta_order() {
-        let y = [1.0, 2.0, 3.0, 4.0];
-        let u = [10.0, 20.0, 30.0, 40.0];
-        let w = [0.1, 0.2, 0.3, 0.4];
-        let o = Orders {
-            na: 2,
-            nb: 2,
-            nc: 1,
-            nk: 1,
-        };
-        let mut row = [0.0; 5];
-        fill_row(&mut row, &y, &[&u], Some(&w), o, 1, 3);
-        assert_eq!(row, [-3.0, -2.0, 30.0, 20.0, 0.3]);
-    }
-
-    #[test]
-    fn regressors_are_filtered_through_one_over_c_from_rest() {
-        // φ(t) = −y(t−1) on y = [1, 0, 0, 0] from t = 1 is −1, 0, 0; through 1/(1 + 0.5 q⁻¹) it
-        // is ψ = −1, 0.5, −0.25. So ΣΨ² = 1.3125 and Σ ψ·1 = −0.75.
-        let o = Orders {
-            na: 1,
-            nb: 1,
-            nc: 0,
-            nk: 1,
-        };
-        let ne = normal_equations(
-            &[1.0, 0.0, 0.0, 0.0],
-            &[],
-            None,
-            o,
-            1,
-            &[1.0, 0.5],
-            &[1.0; 4],
-        );
-        assert_eq!(ne.gram[(0, 0)], 1.3125);
-        assert_eq!(ne.gradient[0], -0.75);
-    }
 
     #[test]
     fn an_arx_model_is_fitted_exactly_by_least_squares() {

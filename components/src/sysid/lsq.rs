@@ -12,13 +12,6 @@
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 
-/// Regressor rows Φ (row-major: `rows[t · p + j]` is column `j` of row `t`) and a right-hand side.
-pub struct Regression<'a> {
-    pub rows: &'a [f64],
-    pub columns: usize,
-    pub rhs: &'a [f64],
-}
-
 /// The normal equations ΦᵀΦ θ = Φᵀr of a regression.
 pub struct NormalEquations {
     pub gram: DMatrix<f64>,
@@ -106,17 +99,6 @@ fn add_scaled(x: &mut [f64], a: f64, v: &[f64]) {
 }
 
 impl NormalEquations {
-    pub fn from_regression(reg: &Regression<'_>) -> NormalEquations {
-        let p = reg.columns;
-        assert_eq!(reg.rows.len(), reg.rhs.len() * p);
-        let mut builder = GramBuilder::new(p, 0);
-        for (row, r) in reg.rows.chunks_exact(p).zip(reg.rhs) {
-            builder.next_row().1.copy_from_slice(row);
-            builder.commit(*r);
-        }
-        builder.finish()
-    }
-
     /// Solves (ΦᵀΦ + λ·diag(ΦᵀΦ)) θ = Φᵀr — plain least squares for λ = 0, a Levenberg–Marquardt
     /// step with Marquardt's scaling otherwise. Columns are equilibrated to a unit diagonal first;
     /// a column that is identically zero gets θ = 0. Returns `None` only if the SVD fails.
@@ -152,26 +134,31 @@ impl NormalEquations {
     }
 }
 
-/// Least squares θ = argmin ‖r − Φθ‖², see [`NormalEquations::solve`].
-pub fn least_squares(reg: &Regression<'_>) -> Option<DVector<f64>> {
-    NormalEquations::from_regression(reg).solve(0.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The normal equations of row-major `rows` (`p` columns) and `rhs`, through the builder.
+    fn normal_equations(rows: &[f64], p: usize, rhs: &[f64]) -> NormalEquations {
+        assert_eq!(rows.len(), rhs.len() * p);
+        let mut builder = GramBuilder::new(p, 0);
+        for (row, r) in rows.chunks_exact(p).zip(rhs) {
+            builder.next_row().1.copy_from_slice(row);
+            builder.commit(*r);
+        }
+        builder.finish()
+    }
+
+    fn least_squares(rows: &[f64], p: usize, rhs: &[f64]) -> DVector<f64> {
+        normal_equations(rows, p, rhs).solve(0.0).unwrap()
+    }
 
     #[test]
     fn fits_a_line_exactly() {
         // r = 2 + 3 x on x = 0, 1, 2, 3, regressors [1, x].
         let rows = [1.0, 0.0, 1.0, 1.0, 1.0, 2.0, 1.0, 3.0];
         let rhs = [2.0, 5.0, 8.0, 11.0];
-        let theta = least_squares(&Regression {
-            rows: &rows,
-            columns: 2,
-            rhs: &rhs,
-        })
-        .unwrap();
+        let theta = least_squares(&rows, 2, &rhs);
         assert!((theta[0] - 2.0).abs() < 1e-12 && (theta[1] - 3.0).abs() < 1e-12);
     }
 
@@ -181,11 +168,7 @@ mod tests {
         let (n, p) = (9, 7);
         let rows: Vec<f64> = (0..n * p).map(|k| ((k * 37 % 23) as f64) - 11.0).collect();
         let rhs: Vec<f64> = (0..n).map(|k| k as f64 * 0.5).collect();
-        let ne = NormalEquations::from_regression(&Regression {
-            rows: &rows,
-            columns: p,
-            rhs: &rhs,
-        });
+        let ne = normal_equations(&rows, p, &rhs);
         for i in 0..p {
             let g: f64 = (0..n).map(|t| rows[t * p + i] * rhs[t]).sum();
             assert_eq!(ne.gradient[i], g);
@@ -197,16 +180,40 @@ mod tests {
     }
 
     #[test]
+    fn history_rows_stay_readable_across_blocks() {
+        // Row t = [x(t), 1] with x(t) = 1 + 0.5 x(t−1) − 0.25 x(t−2), x computed from the builder's
+        // history rows over 2.5 blocks; the result must match the sums over the same rows.
+        let n = 2 * BLOCK_ROWS + BLOCK_ROWS / 2;
+        let mut builder = GramBuilder::new(2, 2);
+        let mut seen = Vec::new();
+        for t in 0..n {
+            let (history, row) = builder.next_row();
+            assert_eq!(history.len(), 4);
+            let x = 1.0 + 0.5 * history[2] - 0.25 * history[0];
+            row.copy_from_slice(&[x, 1.0]);
+            seen.push(x);
+            builder.commit(t as f64);
+        }
+        let ne = builder.finish();
+        let (mut x1, mut x2) = (0.0, 0.0);
+        for &x in &seen {
+            assert_eq!(x, 1.0 + 0.5 * x1 - 0.25 * x2);
+            (x1, x2) = (x, x1);
+        }
+        let sxx: f64 = seen.iter().map(|x| x * x).sum();
+        let sxt: f64 = seen.iter().enumerate().map(|(t, x)| x * t as f64).sum();
+        assert!((ne.gram[(0, 0)] - sxx).abs() < 1e-9 * sxx);
+        assert!((ne.gram[(0, 1)] - seen.iter().sum::<f64>()).abs() < 1e-9 * sxx);
+        assert_eq!(ne.gram[(1, 1)], n as f64);
+        assert!((ne.gradient[0] - sxt).abs() < 1e-9 * sxt);
+    }
+
+    #[test]
     fn collinear_columns_give_the_minimum_norm_solution() {
         // Two identical columns: r = 2 x is split evenly, θ = [1, 1].
         let rows = [1.0, 1.0, 2.0, 2.0, 3.0, 3.0];
         let rhs = [2.0, 4.0, 6.0];
-        let theta = least_squares(&Regression {
-            rows: &rows,
-            columns: 2,
-            rhs: &rhs,
-        })
-        .unwrap();
+        let theta = least_squares(&rows, 2, &rhs);
         assert!(
             (theta[0] - 1.0).abs() < 1e-9 && (theta[1] - 1.0).abs() < 1e-9,
             "{theta}"
@@ -217,11 +224,7 @@ mod tests {
     fn damping_shortens_the_step() {
         let rows = [1.0, 0.0, 0.0, 1.0];
         let rhs = [1.0, 1.0];
-        let ne = NormalEquations::from_regression(&Regression {
-            rows: &rows,
-            columns: 2,
-            rhs: &rhs,
-        });
+        let ne = normal_equations(&rows, 2, &rhs);
         let step = ne.solve(1.0).unwrap();
         assert!((step[0] - 0.5).abs() < 1e-15 && (step[1] - 0.5).abs() < 1e-15);
     }

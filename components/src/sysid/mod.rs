@@ -5,21 +5,30 @@
 //! - [`armax`]: the structure A(q) y = Σ Bᵢ(q) uᵢ(t−nk) + C(q) e and what it computes on data.
 //! - [`poly`]: polynomial roots (companion-matrix eigenvalues), stability, reflection.
 //! - [`fit`]: the prediction-error method (Hannan–Rissanen start, Levenberg–Marquardt).
+//! - [`simulation`]: the simulation-focus refinement (free-run error on A, B; C re-estimated).
+//! - [`identify`]: named signals → a model with offsets and validation metrics.
 //! - [`model`]: an identified model with names, rate, offsets and fit metrics, and its TOML file.
 //! - [`recording`]: CSV recordings (a time column and named signals) to identify from.
 //! - [`synthetic`]: seeded data from known systems, for tests and benchmarks.
 
 pub mod armax;
 pub mod fit;
+pub mod identify;
+mod lm;
 mod lsq;
 pub mod model;
 pub mod poly;
 pub mod recording;
+mod regressors;
+pub mod simulation;
 pub mod synthetic;
 
 #[cfg(test)]
 mod tests;
 
 pub use armax::{nrmse_fit_percent, Armax, Orders};
-pub use fit::{pem, FitError, FitProgress, PemEstimate, PemOptions, StopReason};
+pub use fit::{
+    pem, FitError, FitProgress, FitStage, Focus, PemEstimate, PemOptions, SimulationFit, StopReason,
+};
+pub use identify::{identify, IdentifyError, IdentifyOptions, Signals};
 pub use model::{ArmaxModel, FitMetrics, ModelFileError, ModelProblem, Offsets};

@@ -66,10 +66,18 @@ pub struct FitMetrics {
     pub cost: f64,
     /// V of the Hannan–Rissanen start the iteration began from.
     pub start_cost: f64,
-    /// Accepted Levenberg–Marquardt steps.
+    /// Accepted Levenberg–Marquardt steps (of the prediction stage).
     pub iterations: usize,
-    /// Why the iteration stopped.
+    /// Why the last stage's iteration stopped.
     pub stop: String,
+    /// What the fit optimised: `prediction` (one-step error, PEM proper) or `simulation`.
+    pub focus: String,
+    /// With focus `simulation`: the mean squared free-run error on the estimation part, in output
+    /// units², and the accepted steps of that stage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulation_cost: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulation_iterations: Option<usize>,
     /// Wall-clock time of the fit in seconds.
     pub elapsed_s: f64,
     /// Samples the model was estimated on (the start of the data).
