@@ -175,20 +175,12 @@ pub fn planar_inverse(target: P2, q_orient: f64) -> PlanarIk {
     let k = k_raw.clamp(-1.0, 1.0);
     let q4 = (1.0 - k * k).sqrt().atan2(k);
     let (ar, br) = (l1 + l2 * q4.cos(), -l2 * q4.sin());
-    let r = (ar * ar + br * br).sqrt();
-    let c = if clamped {
-        // Aim the folded or stretched arm at the point.
-        let n = (xp * xp + yp * yp).sqrt();
-        if n > 0.0 {
-            xp / n
-        } else {
-            1.0
-        }
-    } else {
-        (xp / r).clamp(-1.0, 1.0)
-    };
+    // Eq. 25's second term is atan2(±√(1 − c²), c) with c = X′/√(A_R² + B_R²) = X′/|(X′, Y′)| (also for
+    // a clamped K, where the arm is aimed at the point). Since √(1 − c²) = |Y′|/|(X′, Y′)| and atan2 is
+    // scale-free, it is computed as atan2(±|Y′|, X′): the same angle without the cancellation in
+    // 1 − c² that costs ~1e-8 rad as Y′ → 0. The root: −|Y′| for Y′ ≥ 0, +|Y′| for Y′ < 0.
     let sign = if yp >= 0.0 { -1.0 } else { 1.0 };
-    let q1 = br.atan2(ar) - (sign * (1.0 - c * c).sqrt()).atan2(c);
+    let q1 = br.atan2(ar) - (sign * yp.abs()).atan2(xp);
     let q1 = wrap_angle(q1);
     let q6 = wrap_angle(-q1 - q4 + q_orient);
     PlanarIk {
