@@ -28,6 +28,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::emg_normalize::EmgNormalize>()?;
     reg.register::<filter::inverse_log::InverseLog>()?;
     reg.register::<estimator::shoulder_angle::ShoulderAngleFromTracker>()?;
+    reg.register::<estimator::armax::ArmaxEstimator>()?;
     reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
