@@ -108,7 +108,7 @@ impl Component for GripperSim {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use myoflow_engine::{Harness, Rate, Time};
+    use myoflow_engine::{Harness, InputLink, Rate, Span, Time};
 
     fn gripper(params: &str) -> Harness {
         Harness::from_toml::<GripperSim>(params, Rate::hz(100)).unwrap()
@@ -126,5 +126,64 @@ mod tests {
         assert_eq!(&a[10..], &[0.0, 0.0]);
         let closed = h.output_channel("closed", 0);
         assert_eq!(closed.iter().position(|c| *c == 1.0), Some(10));
+    }
+
+    #[test]
+    fn opens_in_open_time_and_reverses_mid_way() {
+        let mut h = gripper("close_time_s = 0.1\nopen_time_s = 0.2\nstart_closed = true");
+        h.feed("command", Time::ZERO, &[0.0]);
+        h.feed("command", Time(100_000_000), &[1.0]);
+        h.run_ticks(16).unwrap();
+        let a = h.output_channel("aperture", 0);
+        // Opening at 0.05 per tick for 10 ticks, then closing at 0.1 per tick from 0.5.
+        assert_eq!(a[0], 0.0);
+        assert!((a[10] - 0.5).abs() < 1e-12, "{a:?}");
+        assert!((a[13] - 0.2).abs() < 1e-12, "{a:?}");
+        assert_eq!(&a[15..], &[0.0]);
+        let closed = h.output_channel("closed", 0);
+        assert_eq!(closed[0], 1.0);
+        assert!(closed[1..15].iter().all(|c| *c == 0.0));
+        assert_eq!(closed[15], 1.0);
+    }
+
+    #[test]
+    fn a_stale_command_stops_the_jaws_where_they_are() {
+        let mut h = gripper("close_time_s = 0.1");
+        h.link(
+            "command",
+            InputLink {
+                producer_rate: Rate::hz(100),
+                policy: None,
+                max_age: Some(Span::from_millis(20)),
+            },
+        );
+        for k in 0..4 {
+            h.feed("command", Time(k * 10_000_000), &[1.0]);
+        }
+        h.run_ticks(10).unwrap();
+        let a = h.output_channel("aperture", 0);
+        // The last sample (30 ms) goes stale after 50 ms: ticks 0…5 close, then the jaws stop at 0.4.
+        assert!((a[6] - 0.4).abs() < 1e-12, "{a:?}");
+        assert!(a[6..].iter().all(|v| *v == a[6]), "{a:?}");
+        assert_eq!(h.last("closed"), Some(vec![0.0]));
+    }
+
+    #[test]
+    fn before_any_command_it_stays_as_it_started() {
+        let mut h = gripper("start_closed = true");
+        h.run_ticks(5).unwrap();
+        assert_eq!(h.output_channel("aperture", 0), vec![0.0; 5]);
+        assert_eq!(h.output_channel("closed", 0), vec![1.0; 5]);
+    }
+
+    #[test]
+    fn a_non_positive_time_is_refused() {
+        let err = Harness::from_toml::<GripperSim>("open_time_s = 0.0", Rate::hz(100))
+            .err()
+            .unwrap();
+        assert!(
+            err.to_string().contains("`open_time_s` must be positive"),
+            "{err}"
+        );
     }
 }
