@@ -29,6 +29,8 @@ use crate::subject::protocol::{Protocol, ProtocolParams, Session};
 /// - `joints` (f64 × 3, rad): the true q1, q2, q3 (the camera markers' angles, for identification and
 ///   scoring).
 /// - `hand` (f64 × 2, m): the true hand point (x2, y2) of eq. 7.
+/// - `markers` (f64 × 3, rad): q1, q2, q3 as the camera markers measure them: the true angles plus
+///   white Gaussian noise of `marker_noise_rad` (marker digitisation; what identification fits to).
 /// - `protocol` (f64 × 4): trial number (from 1; 0 outside trials), target (1–5), speed (1 slowest),
 ///   phase (0 rest, 1 reach, 2 hold and grasp, 3 return, 4 MVC, 5 identification movement) — what the
 ///   experimenter's log would say.
@@ -44,6 +46,7 @@ pub struct SimulatedArmSubject {
     protocol_params: ProtocolParams,
     protocol: Protocol,
     tracker: TrackerParams,
+    marker_noise: f64,
     tracker_rate: Rate,
     next_tracker: u64,
     activation: Option<Activation>,
@@ -75,7 +78,7 @@ impl Default for TrackerParams {
     }
 }
 
-#[derive(Debug, Default, Deserialize, Serialize, JsonSchema)]
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulatedArmSubjectParams {
     /// `teleop` (MVC, then every target at every speed) or `identification` (MVC, then elbow and
@@ -94,6 +97,28 @@ pub struct SimulatedArmSubjectParams {
     pub muscles: MuscleParams,
     #[serde(default)]
     pub emg: EmgParams,
+    /// σ of the camera markers' angle noise, rad.
+    #[serde(default = "marker_noise")]
+    pub marker_noise_rad: f64,
+}
+
+fn marker_noise() -> f64 {
+    0.02
+}
+
+impl Default for SimulatedArmSubjectParams {
+    fn default() -> SimulatedArmSubjectParams {
+        SimulatedArmSubjectParams {
+            session: Session::default(),
+            arm: ArmGeometry::default(),
+            tracker: TrackerParams::default(),
+            protocol: ProtocolParams::default(),
+            body: BodyParams::default(),
+            muscles: MuscleParams::default(),
+            emg: EmgParams::default(),
+            marker_noise_rad: marker_noise(),
+        }
+    }
 }
 
 impl SimulatedArmSubject {
@@ -121,6 +146,12 @@ impl ComponentKind for SimulatedArmSubject {
                 "needs rate_hz > 0, noise_m ≥ 0 and distance_m > 0",
             ));
         }
+        if !(p.marker_noise_rad >= 0.0) {
+            return Err(BuildError::param(
+                "marker_noise_rad",
+                "must not be negative",
+            ));
+        }
         if !(p.emg.noise_rms_v >= 0.0) || !p.emg.mvc_rms_v.iter().all(|v| *v > 0.0) {
             return Err(BuildError::param("emg", "amplitudes must be positive"));
         }
@@ -133,7 +164,12 @@ impl ComponentKind for SimulatedArmSubject {
             )
             .output("joints", 3, "true shoulder, elbow, wrist angles, rad")
             .output("hand", 2, "true hand point (x2, y2) of eq. 7, m")
-            .output("protocol", 4, "trial, target, speed, phase"))
+            .output("protocol", 4, "trial, target, speed, phase")
+            .output(
+                "markers",
+                3,
+                "camera-measured shoulder, elbow, wrist angles, rad",
+            ))
     }
 
     fn build(p: SimulatedArmSubjectParams, env: &BuildEnv) -> Result<Self, BuildError> {
@@ -154,6 +190,7 @@ impl ComponentKind for SimulatedArmSubject {
             protocol_params: p.protocol,
             protocol,
             tracker: p.tracker,
+            marker_noise: p.marker_noise_rad,
             tracker_rate,
             next_tracker: 0,
             activation: None,
@@ -221,6 +258,11 @@ impl Component for SimulatedArmSubject {
         }
         ctx.set_output(2, &state.q);
         ctx.set_output(3, &self.arm.wrist(state.q[0], state.q[1]));
+        let markers = ctx.output(5);
+        for (m, q) in markers.iter_mut().zip(state.q) {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            *m = q + self.marker_noise * z;
+        }
         ctx.set_output(
             4,
             &[

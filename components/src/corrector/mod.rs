@@ -1,0 +1,5 @@
+//! Correctors: components that improve an estimate with a model of how people move
+//! (`corrector.motion_law`).
+
+pub mod line_estimate;
+pub mod motion_law;

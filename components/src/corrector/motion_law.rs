@@ -1,0 +1,274 @@
+//! `corrector.motion_law`: the bio-inspired motion law of section II.D correcting the ARMAX elbow estimate.
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::line_estimate::LineEstimate;
+use crate::kinematics::planar_arm::ArmGeometry;
+use crate::kinematics::straight_line::{f1, Line};
+use crate::kinematics::P2;
+
+/// Corrects the ARMAX elbow angle q̂2 with the straight-line law of human reaching, in Cartesian space
+/// (eqs. 18–20): p̂ = (x̂2, ŷ2) from q1 and q̂2 (eq. 18); the law's point p′ = (x̂′2, ŷ′2) on the reach's
+/// line y = a·x + b through the known start (x2(0), y2(0)) (eqs. 8, 11); ê = k (p′ − p̂) (eq. 19); and
+/// q2 = q̂2 + ∂f1/∂x2 ê_x + ∂f1/∂y2 ê_y (eq. 20), f1(x2, y2, q1) being the elbow angle that points the
+/// forearm at (x2, y2) ([`ArmGeometry::elbow_towards`], gradient (−dy, dx)/|d|²).
+///
+/// **Eqs. 8–17.** With θ the line's direction (a = tan θ, carried as θ so that reaches along y work):
+/// f1(q1, a) = θ − q1 ± acos(K′/L2) with K′ = −L1 cos(q1 − θ) + (y2(0) − y_ac) cos θ − (x2(0) − x_ac) sin θ
+/// (eqs. 9–10 times cos θ); f2 = (∂f1/∂q1) q̇1 with ∂f1/∂q1 = −1 ∓ L1 sin(q1 − θ)/(L2 √(1 − (K′/L2)²));
+/// f3 = ẏ2/ẋ2 of eq. 7 differentiated; f4 = f3 with f1, f2 substituted (all in
+/// [`crate::kinematics::straight_line`], tested). f4(q1, q̇1, a) ≡ a for every a: a hand kept on any line
+/// through the start by f1 moves along that line, so eq. 17 holds for every line and the shoulder angle
+/// and rate alone cannot choose one (the tests of `straight_line` show it). The extra measurement that
+/// picks the line has to be the elbow's, i.e. the ARMAX estimate itself.
+///
+/// **How the line is estimated (the choice this component makes).** The line is the total-least-squares
+/// direction through the start of the hand points seen since the hand left rest
+/// ([`super::line_estimate`]), each weighted by its squared distance from the start. The points are
+/// FK(q1(t − `armax_lag_s`), q̂2(t)): the ARMAX elbow lags the movement (its inputs are 6 Hz envelopes),
+/// so it is paired with the tracker's shoulder angle of the same moment of the movement; the line is
+/// trusted once these points have been `min_line_m` from the start. The point of the line used as the
+/// law's estimate is where the forearm's circle about the elbow at the *current* q1 crosses it (eq. 12:
+/// q2 = f1(q1, a)), taking of the two crossings the one nearer the previous corrected elbow angle — the
+/// shoulder angle, which the tracker measures well, then fixes the position along the line.
+///
+/// **At rest and at the target** (q̇1 ≈ 0). The movement states come from the tracker: *still* is
+/// |q̇1| < `still_rate_rad_s` for `still_s`. Still with q1 within `rest_tolerance_rad` of the rest
+/// posture's (the start point's inverse kinematics) is *rest*: the law's point is the start point itself
+/// (every line through it passes there), and the line is forgotten so that the next reach estimates its
+/// own. Still elsewhere (holding at a target) keeps the line and keeps refining it. Between leaving rest
+/// and trusting the line the ARMAX estimate passes uncorrected. The return to rest runs on the same line.
+///
+/// Ports: inputs `shoulder` (q1, rad), `shoulder_rate` (q̇1, rad/s), `elbow` (q̂2 from the ARMAX
+/// model, rad); outputs `elbow` (corrected q2, rad), `law_hand` (p′, m, published while the law has a
+/// point), `line` (θ rad, 1 when trusted else 0), `state` (0 rest, 1 moving, 2 still away from rest).
+/// Feed `elbow` back into the ARMAX model's autoregression (`feedback = true`) for the paper's
+/// corrected loop.
+pub struct MotionLawCorrector {
+    arm: ArmGeometry,
+    start: P2,
+    gain: f64,
+    rest_q1: f64,
+    rest_q2: f64,
+    still_rate: f64,
+    rest_tolerance: f64,
+    still_ticks: u64,
+    min_line_m: f64,
+    history: Vec<f64>,
+    head: usize,
+    filled: usize,
+    estimate: LineEstimate,
+    still_count: u64,
+    state: MovementState,
+    last_elbow: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MovementState {
+    Rest = 0,
+    Moving = 1,
+    Still = 2,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MotionLawParams {
+    /// L1, L2 and the acromion, as measured before the session.
+    #[serde(default)]
+    pub arm: ArmGeometry,
+    /// (x2(0), y2(0)): the rest point every reach starts from, m.
+    pub start_m: P2,
+    /// k of eq. 19, in (0, 1).
+    #[serde(default = "gain")]
+    pub gain: f64,
+    /// How far the ARMAX estimate lags the movement, s.
+    #[serde(default = "lag")]
+    pub armax_lag_s: f64,
+    #[serde(default = "still_rate")]
+    pub still_rate_rad_s: f64,
+    #[serde(default = "still")]
+    pub still_s: f64,
+    #[serde(default = "rest_tolerance")]
+    pub rest_tolerance_rad: f64,
+    /// How far from the start the points must have been before the line is trusted, m.
+    #[serde(default = "min_line")]
+    pub min_line_m: f64,
+}
+
+fn gain() -> f64 {
+    0.5
+}
+fn lag() -> f64 {
+    0.1
+}
+fn still_rate() -> f64 {
+    0.1
+}
+fn still() -> f64 {
+    0.15
+}
+fn rest_tolerance() -> f64 {
+    0.05
+}
+fn min_line() -> f64 {
+    0.03
+}
+
+impl ComponentKind for MotionLawCorrector {
+    type Params = MotionLawParams;
+    const KIND: &'static str = "corrector.motion_law";
+    const DOC: &'static str =
+        "Corrects the ARMAX elbow estimate towards the straight reaching line (eqs. 8–20).";
+
+    fn ports(p: &MotionLawParams) -> Result<Ports, BuildError> {
+        p.arm.check().map_err(|e| BuildError::param("arm", e))?;
+        if !(p.gain > 0.0 && p.gain < 1.0) {
+            return Err(BuildError::param("gain", "k must be in (0, 1) (eq. 19)"));
+        }
+        let nonneg = [
+            p.armax_lag_s,
+            p.still_rate_rad_s,
+            p.still_s,
+            p.rest_tolerance_rad,
+            p.min_line_m,
+        ];
+        if !nonneg.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            return Err(BuildError::param(
+                "armax_lag_s",
+                "and the other thresholds must be finite and not negative",
+            ));
+        }
+        p.arm
+            .inverse(p.start_m)
+            .map_err(|e| BuildError::param("start_m", e))?;
+        Ok(Ports::new()
+            .input("shoulder", 1, "q1, rad")
+            .input("shoulder_rate", 1, "q̇1, rad/s")
+            .input("elbow", 1, "ARMAX q̂2, rad")
+            .output("elbow", 1, "corrected q2, rad")
+            .output("law_hand", 2, "the motion law's hand point p′, m")
+            .output("line", 2, "θ of the reach line, rad; 1 when trusted")
+            .output("state", 1, "0 rest, 1 moving, 2 still away from rest"))
+    }
+
+    fn build(p: MotionLawParams, env: &BuildEnv) -> Result<Self, BuildError> {
+        Self::ports(&p)?;
+        let hz = env.rate.as_hz_f64();
+        let [rest_q1, rest_q2] = p
+            .arm
+            .inverse(p.start_m)
+            .map_err(|e| BuildError::param("start_m", e))?;
+        let lag_ticks = (p.armax_lag_s * hz).round() as usize;
+        Ok(MotionLawCorrector {
+            arm: p.arm,
+            start: p.start_m,
+            gain: p.gain,
+            rest_q1,
+            rest_q2,
+            still_rate: p.still_rate_rad_s,
+            rest_tolerance: p.rest_tolerance_rad,
+            still_ticks: (p.still_s * hz).round() as u64,
+            min_line_m: p.min_line_m,
+            history: vec![0.0; lag_ticks + 1],
+            head: 0,
+            filled: 0,
+            estimate: LineEstimate::default(),
+            still_count: 0,
+            state: MovementState::Rest,
+            last_elbow: rest_q2,
+        })
+    }
+}
+
+impl MotionLawCorrector {
+    /// q1 `armax_lag_s` ago (the oldest one known until the history has filled).
+    fn push_shoulder(&mut self, q1: f64) -> f64 {
+        let n = self.history.len();
+        self.history[self.head] = q1;
+        self.head = (self.head + 1) % n;
+        self.filled = (self.filled + 1).min(n);
+        let oldest = (self.head + n - self.filled) % n;
+        self.history[oldest]
+    }
+
+    /// The law's hand point for shoulder angle `q1`, if it has one; also the trusted line.
+    fn law_point(&mut self, q1: f64, aligned: P2) -> (Option<P2>, Option<Line>) {
+        if self.state == MovementState::Rest {
+            return (Some(self.start), None);
+        }
+        self.estimate.add(self.start, aligned);
+        if self.estimate.reach_m() < self.min_line_m {
+            return (None, None);
+        }
+        let Some(line) = self.estimate.line(self.start, aligned) else {
+            return (None, None);
+        };
+        let point = f1(&self.arm, &line, q1, self.last_elbow).map(|(q2, _)| self.arm.wrist(q1, q2));
+        (point, Some(line))
+    }
+}
+
+impl Component for MotionLawCorrector {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if (0..3).any(|i| ctx.input_stamp(i).is_none()) {
+            for o in 0..4 {
+                ctx.skip_output(o);
+            }
+            return Ok(());
+        }
+        let (q1, q1_rate, q2_armax) = (
+            ctx.input_scalar(0),
+            ctx.input_scalar(1),
+            ctx.input_scalar(2),
+        );
+        let q1_aligned = self.push_shoulder(q1);
+
+        if q1_rate.abs() < self.still_rate {
+            self.still_count += 1;
+        } else {
+            self.still_count = 0;
+        }
+        let still = self.still_count >= self.still_ticks;
+        self.state = if still && (q1 - self.rest_q1).abs() < self.rest_tolerance {
+            self.estimate.reset();
+            MovementState::Rest
+        } else if still {
+            MovementState::Still
+        } else {
+            MovementState::Moving
+        };
+
+        let aligned = self.arm.wrist(q1_aligned, q2_armax);
+        let (law, line) = self.law_point(q1, aligned);
+        let p_hat = self.arm.wrist(q1, q2_armax);
+        let q2 = match law {
+            Some(p) => {
+                let e = [self.gain * (p[0] - p_hat[0]), self.gain * (p[1] - p_hat[1])];
+                let g = self.arm.elbow_towards_gradient(q1, p_hat);
+                q2_armax + g[0] * e[0] + g[1] * e[1]
+            }
+            None => q2_armax,
+        };
+        self.last_elbow = q2;
+        ctx.set_scalar(0, q2);
+        match law {
+            Some(p) => ctx.set_output(1, &p),
+            None => ctx.skip_output(1),
+        }
+        match line {
+            Some(l) => ctx.set_output(2, &[l.theta_rad, 1.0]),
+            None => ctx.set_output(2, &[0.0, 0.0]),
+        }
+        ctx.set_scalar(3, self.state as u8 as f64);
+        let _ = self.rest_q2;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[path = "motion_law_tests.rs"]
+mod tests;

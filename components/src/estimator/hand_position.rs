@@ -1,0 +1,86 @@
+//! `estimator.hand_position`: the hand point of the planar arm from shoulder and elbow angles (eqs. 7, 18).
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::planar_arm::ArmGeometry;
+
+/// (x2, y2) = (−L1 sin q1 − L2 sin(q1 + q2) + x_ac, L1 cos q1 + L2 cos(q1 + q2) + y_ac): eq. 7 for the
+/// true angles, eq. 18 for an estimated elbow angle q̂2.
+///
+/// Ports: `shoulder` (f64 × 1, q1, rad), `elbow` (f64 × 1, q2, rad), `hand` (f64 × 2, m, tracker frame).
+///
+/// Choices: nothing is published until both inputs have a sample.
+pub struct HandPosition {
+    arm: ArmGeometry,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HandPositionParams {
+    /// Segment lengths and acromion position (`hand_m` is not used).
+    #[serde(default)]
+    pub arm: ArmGeometry,
+}
+
+impl ComponentKind for HandPosition {
+    type Params = HandPositionParams;
+    const KIND: &'static str = "estimator.hand_position";
+    const DOC: &'static str =
+        "Hand point (x2, y2) of the planar arm from shoulder and elbow angles (eqs. 7, 18).";
+
+    fn ports(p: &HandPositionParams) -> Result<Ports, BuildError> {
+        p.arm.check().map_err(|e| BuildError::param("arm", e))?;
+        Ok(Ports::new()
+            .input("shoulder", 1, "q1, rad")
+            .input("elbow", 1, "q2, rad")
+            .output("hand", 2, "(x2, y2), m"))
+    }
+
+    fn build(p: HandPositionParams, _env: &BuildEnv) -> Result<Self, BuildError> {
+        Self::ports(&p)?;
+        Ok(HandPosition { arm: p.arm })
+    }
+}
+
+impl Component for HandPosition {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if ctx.input_stamp(0).is_none() || ctx.input_stamp(1).is_none() {
+            ctx.skip_output(0);
+            return Ok(());
+        }
+        let p = self.arm.wrist(ctx.input_scalar(0), ctx.input_scalar(1));
+        ctx.set_output(0, &p);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use myoflow_engine::{Harness, Rate, Time};
+
+    #[test]
+    fn eq7_at_a_right_angle_elbow() {
+        let mut h = Harness::new::<HandPosition>(
+            HandPositionParams {
+                arm: ArmGeometry::default(),
+            },
+            Rate::hz(10),
+        )
+        .unwrap();
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        h.feed("shoulder", Time::ZERO, &[-half_pi]);
+        h.feed("elbow", Rate::hz(10).tick_time(1), &[-half_pi]);
+        h.run_ticks(2).unwrap();
+        assert_eq!(h.output("hand").len(), 1, "waits for the elbow");
+        let p = h.last("hand").unwrap();
+        assert!(
+            (p[0] - 0.40).abs() < 1e-15 && (p[1] - (0.20 - 0.26)).abs() < 1e-15,
+            "{p:?}"
+        );
+    }
+}

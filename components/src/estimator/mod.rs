@@ -1,0 +1,6 @@
+//! Estimators: components that turn measurements into estimates of the user's joint angles (`estimator.armax`,
+//! `estimator.shoulder_angle`, `estimator.hand_position`).
+
+pub mod armax;
+pub mod hand_position;
+pub mod shoulder_angle;
