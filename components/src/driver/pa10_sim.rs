@@ -59,10 +59,11 @@ pub struct Pa10SimParams {
     /// to 1 % in about 0.13 s, well inside the human's 0.75–1.6 s reaches).
     #[serde(default = "default_natural_frequency")]
     pub natural_frequency_hz: f64,
-    /// Joint-angle limits ±θ_max, rad (default: the PA10-7C figures, see [`JOINT_LIMITS_RAD`]).
+    /// Joint-angle limits ±θ_max, rad (default: the PA10-7C figures ±177°, ±94°, ±174°, ±137°, ±255°,
+    /// ±165°, ±255°).
     #[serde(default = "default_limits")]
     pub joint_limits_rad: [f64; 7],
-    /// Joint speed limits, rad/s (default: the PA10-7C figures, see [`JOINT_SPEED_LIMITS_RAD_S`]).
+    /// Joint speed limits, rad/s (default: the PA10-7C figures 1, 1, 2, 2, 2π, 2π, 2π).
     #[serde(default = "default_speeds")]
     pub speed_limits_rad_s: [f64; 7],
     /// The joints at start, rad (default: the planar form of eq. 22 with q_R1 = −π/4, q_R4 = π/2,

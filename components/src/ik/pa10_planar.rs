@@ -46,6 +46,13 @@ use crate::kinematics::{wrap_angle, P2};
 /// - a non-finite input (which the engine already drops, but a plugin may still produce through a
 ///   finite-but-bad path) holds the last valid joints with `reachable` false; nothing is ever NaN;
 /// - before the first `hand` sample arrives nothing is published, so the driver holds its own rest pose.
+///
+/// Workspace note: eq. 23 as printed puts the robot base at the human shoulder. A human hand point
+/// 0.22–0.5 m from the acromion (the simulated subject's rest point and targets) then needs the PA-10
+/// elbow folded beyond E1's ±137°, so graphs driving the simulated subject set `offset_m = [0.3, 0.0]`
+/// (the base 0.3 m behind the shoulder), which keeps every pose of its session inside the joint limits.
+/// The robot's flange maps back to the human frame by x = (X − offset_X)/scale + x_ac,
+/// y = y_ac − (Y − offset_Y)/scale; or compare the driver's `hand` with `target` directly.
 pub struct Pa10PlanarIk {
     acromion: P2,
     scale: f64,
