@@ -4,7 +4,8 @@
 //!    through 1/A of the last estimate and fit ARX to the filtered data; at the fixed point the
 //!    equation error A(y/A) − B(u/A) is the simulation error y − (B/A)u. The filters start at the
 //!    steady state of each signal's first sample (so a signal at rest needs no transient). The
-//!    iterate with the lowest W (below) is kept, after at most [`STEIGLITZ_MCBRIDE_ITERATIONS`].
+//!    iterate with the lowest W (below) is kept; the iteration stops when W no longer falls by 1 %,
+//!    or after [`STEIGLITZ_MCBRIDE_ITERATIONS`].
 //! 2. A and B minimise the mean squared free-run simulation error W = (1/M) Σ_{t ≥ t0} r(t)²,
 //!    r = y − ŷ, ŷ = (B/A) u simulated from the first t0 measured outputs
 //!    ([`Armax::simulate`]), by Levenberg–Marquardt from that start. The gradient is
@@ -84,6 +85,11 @@ fn steiglitz_mcbride(problem: &Simulation<'_>) -> Result<Armax, FitError> {
         match &best {
             // No better than the best so far: the iteration has settled, or wanders; stop.
             Some((_, best_w)) if !(w < *best_w) => break,
+            // Better by less than 1 %: close enough for a start, Levenberg–Marquardt takes over.
+            Some((_, best_w)) if w > best_w * 0.99 => {
+                best = Some((model, w));
+                break;
+            }
             _ => best = Some((model, w)),
         }
     }
