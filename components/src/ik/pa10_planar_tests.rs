@@ -134,6 +134,36 @@ fn the_paper_branch_bends_the_elbow_positively_and_the_shoulder_negatively() {
 }
 
 #[test]
+fn the_subjects_poses_need_the_base_behind_the_shoulder() {
+    // Rest point and T1–T5 of the simulated subject (default geometry), each with its wrist angle.
+    let arm = crate::kinematics::planar_arm::ArmGeometry::default();
+    let poses = [
+        ([0.32, 0.24], 0.0),
+        ([0.56, 0.24], -0.20),
+        ([0.50, 0.06], -0.35),
+        ([0.43, 0.40], 0.10),
+        ([0.60, 0.16], -0.10),
+        ([0.40, -0.02], -0.45),
+    ];
+    for (k, (p, wrist)) in poses.into_iter().enumerate() {
+        let [q1, q2] = arm.inverse(p).unwrap();
+        let human = Some([q1, q2, wrist]);
+        let (_, _, as_printed) = solve("", arm.wrist(q1, q2), human);
+        let (_, _, behind) = solve("offset_m = [0.3, 0.0]", arm.wrist(q1, q2), human);
+        assert!(
+            behind,
+            "pose {k} out of the limits with the base 0.3 m behind"
+        );
+        if k == 0 {
+            assert!(
+                !as_printed,
+                "the rest point needs E1 beyond 137° with eq. 23 as printed"
+            );
+        }
+    }
+}
+
+#[test]
 fn an_out_of_reach_target_stretches_the_arm_towards_it_and_is_reported() {
     let mut h = ik(AT_ORIGIN);
     h.feed("hand", Time::ZERO, &[3.0, 0.0]);
