@@ -1,6 +1,7 @@
 //! myoflow's built-in components, one folder per kind group (the part before the dot in a graph's
 //! `kind = "filter.butterworth"`), one component per file.
 
+pub mod classifier;
 pub mod corrector;
 pub mod driver;
 pub mod dsp;
@@ -37,6 +38,8 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<driver::pa10_sim::Pa10Sim>()?;
     reg.register::<driver::gripper_sim::GripperSim>()?;
     reg.register::<corrector::motion_law::MotionLawCorrector>()?;
+    reg.register::<classifier::grasp::GraspDiscriminator>()?;
+    reg.register::<sink::reach_scorer::ReachScorer>()?;
     Ok(())
 }
 
