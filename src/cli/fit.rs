@@ -25,10 +25,16 @@ pub enum FitModel {
     /// The recording is a CSV with a time column in seconds and one column per signal, as
     /// `sink.csv_recorder` writes it; it must be sampled uniformly, and the model's sample rate is
     /// the recording's. The last --validation part is held back: the model is fitted on the rest and
-    /// scored there. The paper's orders are 8/8/5 for the elbow and 12/12/5 for the wrist:
+    /// scored there. A progress line goes to stderr, the summary (cost V, validation fits, roots of
+    /// A and C) to stdout. The paper's orders are 8/8/5 for the elbow and 12/12/5 for the wrist; on
+    /// the identification session (elbow movements 14–48 s, wrist 48–82 s):
     ///
     ///   myoflow fit armax out/emg_identification.csv --output elbow_rad \
-    ///       --inputs u_biceps,u_triceps --na 8 --nb 8 --nc 5 --from-s 14 -o graphs/models/elbow.toml
+    ///       --inputs u_biceps,u_triceps --na 8 --nb 8 --nc 5 --from-s 14 --to-s 48 \
+    ///       --focus simulation -o graphs/models/elbow.toml
+    ///   myoflow fit armax out/emg_identification.csv --output wrist_rad \
+    ///       --inputs u_fcu,u_ecu --na 12 --nb 12 --nc 5 --from-s 48 --to-s 82 \
+    ///       --focus simulation -o graphs/models/wrist.toml
     #[command(verbatim_doc_comment)]
     Armax(ArmaxArgs),
 }
@@ -71,16 +77,16 @@ pub struct ArmaxArgs {
     #[arg(long)]
     pub no_detrend: bool,
     /// What to optimise: `prediction`, the one-step prediction error (PEM proper, the paper's
-    /// criterion), or `simulation`: then A and B are refined on the free-run simulation error and C
-    /// re-fitted — for a smooth, nearly noise-free output such as a joint angle at 1 kHz, where
-    /// one-step prediction is won by extrapolating the output alone, and for models run free as
-    /// `estimator.armax` runs them.
+    /// criterion), or `simulation`: A and B fitted on the free-run simulation error instead
+    /// (Steiglitz–McBride start, then Levenberg–Marquardt) and C fitted for them — for models run
+    /// free, as `estimator.armax` runs them, and for a smooth, nearly noise-free output such as a
+    /// joint angle at 1 kHz, where one-step prediction is won by extrapolating the output alone.
     #[arg(long, value_enum, default_value = "prediction")]
     pub focus: FocusArg,
     /// The most Levenberg–Marquardt iterations (per stage).
     #[arg(long, default_value_t = 100)]
     pub max_iterations: usize,
-    /// Stop once an iteration lowers the cost by less than this fraction.
+    /// Stop once an iteration lowers the cost by less than this fraction (MATLAB's default).
     #[arg(long, default_value_t = 1e-4)]
     pub tolerance: f64,
     /// Where to write the model file (TOML); its directory is created.

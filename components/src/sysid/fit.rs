@@ -35,13 +35,16 @@ pub const C_MAX_ROOT_MODULUS: f64 = 0.999;
 /// How the PEM iteration runs.
 #[derive(Clone, Debug)]
 pub struct PemOptions {
-    /// The most Levenberg–Marquardt iterations.
+    /// The most accepted Levenberg–Marquardt steps (per stage).
     pub max_iterations: usize,
-    /// Stop once an iteration lowers V by less than this fraction of V.
+    /// Stop once an accepted step lowers the criterion by less than this fraction of it. The
+    /// default, 10⁻⁴, is MATLAB's `armax` default (0.01 %): on well-posed data Gauss–Newton is then
+    /// within rounding of the minimum, and on ill-posed data (a slow crawl along a valley) further
+    /// steps buy fit on the estimation data that does not survive validation.
     pub tolerance: f64,
     /// The order of the long ARX model of the Hannan–Rissanen start; `None` chooses
-    /// max(na, nb) + 2·nc + 4 — long enough for the C roots of modulus ≲ 0.7 that physical noise
-    /// models have to have decayed, short enough to keep the start cheap.
+    /// max(na, nb) + 2·nc + 4, over which 1/C has decayed to ≲ 10⁻³ for C roots of modulus ≲ 0.7,
+    /// while the start stays cheap.
     pub long_arx_order: Option<usize>,
     /// What the fit optimises, see [`Focus`].
     pub focus: Focus,
@@ -65,10 +68,10 @@ pub enum Focus {
     /// criterion", statistically efficient when the data follow the ARMAX structure.
     Prediction,
     /// A and B minimise the free-run simulation error ‖y − (B/A) u‖² instead, and C is estimated
-    /// for them afterwards (see [`super::simulation`]). For data whose
-    /// output is smooth and nearly noise-free compared with its sample rate, where one-step
-    /// prediction is won by extrapolating y alone and says little about B/A — the case of a joint
-    /// angle sampled at 1 kHz — and for models that will run free, as `estimator.armax` does.
+    /// for them afterwards (see [`super::simulation`]). Meant for models that will run free, as
+    /// `estimator.armax` runs them, and for outputs that are smooth and nearly noise-free at their
+    /// sample rate — a joint angle at 1 kHz — where one-step prediction is won by extrapolating y
+    /// from its own past and says little about B/A.
     Simulation,
 }
 
@@ -121,7 +124,8 @@ impl std::fmt::Display for StopReason {
 #[derive(Clone, Debug)]
 pub struct PemEstimate {
     pub model: Armax,
-    /// V at the optimum: the mean squared one-step prediction error.
+    /// V of the final model: the mean squared one-step prediction error (at its optimum with
+    /// `Focus::Prediction`).
     pub cost: f64,
     /// V of the Hannan–Rissanen start.
     pub start_cost: f64,

@@ -53,14 +53,14 @@ pub(crate) fn normal_equations(
     let p = o.na + u.len() * o.nb + nc;
     let nf = c.len() - 1;
     let mut builder = GramBuilder::new(p, nf);
-    for t in t_from..y.len() {
+    for (t, r) in rhs.iter().enumerate().take(y.len()).skip(t_from) {
         let (history, row) = builder.next_row();
         fill_row(row, y, u, w, o, nc, t);
         for (i, ci) in c[1..].iter().enumerate() {
             // ψ(t − 1 − i) is the (i + 1)-th newest history row.
             subtract_scaled(row, *ci, &history[(nf - 1 - i) * p..(nf - i) * p]);
         }
-        builder.commit(rhs[t]);
+        builder.commit(*r);
     }
     builder.finish()
 }

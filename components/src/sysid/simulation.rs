@@ -84,7 +84,7 @@ fn steiglitz_mcbride(problem: &Simulation<'_>) -> Result<Armax, FitError> {
         a = model.a.clone();
         match &best {
             // No better than the best so far: the iteration has settled, or wanders; stop.
-            Some((_, best_w)) if !(w < *best_w) => break,
+            Some((_, best_w)) if w >= *best_w || w.is_nan() => break,
             // Better by less than 1 %: close enough for a start, Levenberg–Marquardt takes over.
             Some((_, best_w)) if w > best_w * 0.99 => {
                 best = Some((model, w));
@@ -206,6 +206,14 @@ fn noise_model(a: &[f64], r: &[f64], orders: Orders) -> Result<Vec<f64>, FitErro
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_signal_at_rest_is_filtered_without_a_transient() {
+        // 1/(1 − 0.5 q⁻¹) has static gain 2: a constant 2 filters to a constant 4 from sample 0,
+        // then the step to 0 decays by halves.
+        let out = filter_from_steady_state(&[2.0, 2.0, 2.0, 0.0, 0.0], &[1.0, -0.5]);
+        assert_eq!(out, vec![4.0, 4.0, 4.0, 2.0, 1.0]);
+    }
 
     #[test]
     fn the_noise_model_of_a_moving_average_residual_is_its_c() {

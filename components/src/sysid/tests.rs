@@ -104,3 +104,51 @@ fn progress_reports_a_falling_cost() {
     assert!(seen.windows(2).all(|w| w[1].cost < w[0].cost));
     assert_eq!(seen.len(), est.iterations + 1);
 }
+
+/// Output-error data, y = (B/A) u + v with white v: the simulation focus fits B/A directly, and W
+/// at its optimum is the variance of v.
+#[test]
+fn the_simulation_focus_recovers_an_output_error_system() {
+    let truth = Armax::new(
+        vec![1.0, -1.2, 0.5],
+        vec![vec![0.8, 0.3], vec![-0.4, 0.6]],
+        vec![1.0],
+        1,
+    )
+    .unwrap();
+    let clean = KnownSystemData::generate(truth.clone(), 4000, 0.0, 31);
+    let v = synthetic::white_noise(&mut synthetic::rng(32), 4000, 0.1);
+    let y: Vec<f64> = clean.y.iter().zip(&v).map(|(y, v)| y + v).collect();
+    let orders = Orders {
+        na: 2,
+        nb: 2,
+        nc: 2,
+        nk: 1,
+    };
+    let options = PemOptions {
+        focus: super::Focus::Simulation,
+        ..PemOptions::default()
+    };
+    let mut stages = Vec::new();
+    let est = pem(&y, &clean.inputs(), orders, &options, &mut |p| {
+        stages.push(p.stage)
+    })
+    .unwrap();
+    let m = &est.model;
+    assert!(max_abs_diff(&m.a, &truth.a) < 0.01, "A = {:?}", m.a);
+    for (got, want) in m.b.iter().zip(&truth.b) {
+        assert!(max_abs_diff(got, want) < 0.01, "B = {got:?}");
+    }
+    let sim = est.simulation.unwrap();
+    assert!((sim.cost - 0.01).abs() < 0.001, "W = {}", sim.cost);
+    // v = C e / A with C = A here, so the noise model found for A is A itself.
+    assert!(max_abs_diff(&m.c, &truth.a) < 0.05, "C = {:?}", m.c);
+    assert_eq!(stages[0], super::FitStage::Start);
+    assert!(stages[1..]
+        .iter()
+        .all(|s| *s == super::FitStage::Simulation));
+    assert_eq!(
+        est.iterations, 0,
+        "no prediction iterations with the simulation focus"
+    );
+}
