@@ -154,6 +154,16 @@ impl Armax {
         y.iter().zip(&eps).map(|(y, e)| y - e).collect()
     }
 
+    /// [`Armax::simulate`] from rest at the level of `y`'s first t0 samples: every initial output
+    /// is their mean. Measured initial conditions carry the measurement noise, which a model with
+    /// roots near 1 — large, alternating coefficients — turns into a long, large transient; their
+    /// mean does not, and is exact for data that start at rest.
+    pub fn simulate_from_rest(&self, y: &[f64], u: &[&[f64]]) -> Vec<f64> {
+        let t0 = self.first_predicted().min(y.len());
+        let level = y[..t0].iter().sum::<f64>() / t0.max(1) as f64;
+        self.simulate(&vec![level; t0], u)
+    }
+
     /// The free-run simulation ŷ(t) = −Σ aᵢ ŷ(t−i) + Σ Bᵢ(q) uᵢ(t−nk) (noise term zero), driven by
     /// the inputs alone. The first t0 values are taken from `y_init` (its length must be at least
     /// t0; further values are ignored), so the simulation starts from measured initial conditions.
@@ -251,6 +261,19 @@ mod tests {
         let m = first_order();
         let y = m.simulate(&[0.0], &[&[1.0, 1.0, 0.0, 0.0]]);
         assert_eq!(y, vec![0.0, 2.0, 3.0, 1.5]);
+    }
+
+    #[test]
+    fn simulation_from_rest_starts_at_the_mean_of_the_first_outputs() {
+        // t0 = 1: the one initial output is y(0) = 4; ŷ(1) = 0.5·4 + 2·u(0) = 2, ŷ(2) = 1.
+        let m = first_order();
+        let y = m.simulate_from_rest(&[4.0, 9.0, 9.0], &[&[0.0, 0.0, 0.0]]);
+        assert_eq!(y, vec![4.0, 2.0, 1.0]);
+        let two = Armax::new(vec![1.0, -0.5, 0.0], vec![vec![2.0]], vec![1.0], 1).unwrap();
+        assert_eq!(
+            two.simulate_from_rest(&[1.0, 3.0, 0.0], &[&[0.0; 3]]),
+            vec![2.0, 2.0, 1.0]
+        );
     }
 
     #[test]

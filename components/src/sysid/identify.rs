@@ -6,15 +6,19 @@
 //!   only, so the validation fits are honest out-of-sample numbers.
 //! - The estimation part's means are removed from output and inputs before the fit and stored as the
 //!   model's offsets (see [`super::model`]); `detrend = false` fits the raw signals (offsets 0).
-//! - Both parts are scored by the NRMSE fit (`100·(1 − ‖y − ŷ‖/‖y − ȳ‖)`) over their samples from t0
-//!   on: the free-run simulation starts from the part's first t0 measured outputs, the one-step
-//!   predictor from rest at t0 (ε = 0 before).
+//! - Both parts are scored by the NRMSE fit (`100·(1 − ‖y − ŷ‖/‖y − ȳ‖)`) of one free-run
+//!   simulation and one one-step prediction over the whole record, as a running estimator sees it:
+//!   the simulation starts from rest at the mean of the first t0 outputs
+//!   ([`super::Armax::simulate_from_rest`]), the predictor from rest at t0 (ε = 0 before); the estimation
+//!   part is scored from t0 on, the validation part on all its samples. (Restarting the free run
+//!   at the validation part from its first measured outputs would score the transient their
+//!   measurement noise excites instead of the model.)
 
 use std::time::Instant;
 
 use thiserror::Error;
 
-use super::armax::{nrmse_fit_percent, Armax, Orders};
+use super::armax::{nrmse_fit_percent, Orders};
 use super::fit::{pem, FitError, FitProgress, Focus, PemOptions};
 use super::model::{ArmaxModel, FitMetrics, Offsets};
 
@@ -112,14 +116,18 @@ pub fn identify(
     let est = pem(&y[..n_est], &u_est, options.orders, &options.pem, progress)?;
     let elapsed_s = started.elapsed().as_secs_f64();
 
+    let u_all: Vec<&[f64]> = u.iter().map(Vec::as_slice).collect();
+    let free = est.model.simulate_from_rest(&y, &u_all);
+    let one = est.model.predict_one_step(&y, &u_all);
+    let estimation_free_run = nrmse_fit_percent(&y[t0..n_est], &free[t0..n_est]);
     let (one_step, free_run) = if n_val > 0 {
-        let u_val: Vec<&[f64]> = u.iter().map(|ui| &ui[n_est..]).collect();
-        let (a, b) = part_fits(&est.model, &y[n_est..], &u_val);
-        (Some(a), Some(b))
+        (
+            Some(nrmse_fit_percent(&y[n_est..], &one[n_est..])),
+            Some(nrmse_fit_percent(&y[n_est..], &free[n_est..])),
+        )
     } else {
         (None, None)
     };
-    let (_, estimation_free_run) = part_fits(&est.model, &y[..n_est], &u_est);
     let fit = FitMetrics {
         cost: est.cost,
         start_cost: est.start_cost,
@@ -152,21 +160,11 @@ pub fn identify(
     })
 }
 
-/// The (one-step, free-run) NRMSE fits of `model` on one part of the data, from t0 on.
-fn part_fits(model: &Armax, y: &[f64], u: &[&[f64]]) -> (f64, f64) {
-    let t0 = model.first_predicted();
-    let one_step = model.predict_one_step(y, u);
-    let free_run = model.simulate(&y[..t0], u);
-    (
-        nrmse_fit_percent(&y[t0..], &one_step[t0..]),
-        nrmse_fit_percent(&y[t0..], &free_run[t0..]),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::sysid::synthetic::KnownSystemData;
+    use crate::sysid::Armax;
 
     fn options(validation_fraction: f64) -> IdentifyOptions {
         IdentifyOptions {

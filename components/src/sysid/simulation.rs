@@ -7,8 +7,8 @@
 //!    iterate with the lowest W (below) is kept; the iteration stops when W no longer falls by 1 %,
 //!    or after [`STEIGLITZ_MCBRIDE_ITERATIONS`].
 //! 2. A and B minimise the mean squared free-run simulation error W = (1/M) Σ_{t ≥ t0} r(t)²,
-//!    r = y − ŷ, ŷ = (B/A) u simulated from the first t0 measured outputs
-//!    ([`Armax::simulate`]), by Levenberg–Marquardt from that start. The gradient is
+//!    r = y − ŷ, ŷ = (B/A) u simulated from rest at the mean of the first t0 outputs
+//!    ([`Armax::simulate_from_rest`]), by Levenberg–Marquardt from that start. The gradient is
 //!    ψ = −∂r/∂θ = [−ŷ(t−1…t−na), uᵢ(t−nk…)] / A(q): the simulated output's and inputs' lags
 //!    filtered through 1/A. A is kept stable, as the simulation needs: roots outside the unit circle
 //!    are mirrored inside, roots on it pulled in to [`A_MAX_ROOT_MODULUS`].
@@ -123,7 +123,7 @@ struct Simulation<'a> {
 impl LmProblem for Simulation<'_> {
     fn cost(&self, model: &Armax, r: &mut [f64]) -> f64 {
         let t0 = self.orders.first_predicted();
-        let y_hat = model.simulate(&self.y[..t0], self.u);
+        let y_hat = model.simulate_from_rest(self.y, self.u);
         let mut sum = 0.0;
         for ((r, y), s) in r.iter_mut().zip(self.y).zip(&y_hat) {
             *r = y - s;
