@@ -3,11 +3,11 @@
 //! The fits here solve min ‖r − Φ θ‖² for Φ with tens of thousands of rows and at most a few dozen
 //! columns. Forming ΦᵀΦ (one matrix product, done by nalgebra's blocked gemm) and solving the small
 //! p × p system costs a fraction of a Householder QR of the tall matrix (and Φ need never be held:
-//! [`GramBuilder`] adds it up block by block), and it is what keeps a fit
-//! well under a second. Its price, the squared condition number, is paid down by equilibration (the
-//! columns are scaled to unit norm before solving) and by solving the scaled system with an SVD that
-//! drops directions below a relative tolerance, so collinear regressors give the minimum-norm
-//! solution instead of noise. Inside Levenberg–Marquardt the accuracy of a step only affects how fast
+//! [`GramBuilder`] adds it up block by block); it is what keeps a fit well under a second. Its price, the squared condition number, is paid down by equilibration (the
+//! columns are scaled to unit norm before solving) and, for plain least squares, by solving the
+//! scaled system with nalgebra's SVD, dropping directions below a relative tolerance, so collinear
+//! regressors give the minimum-norm solution instead of noise. A damped Levenberg–Marquardt system
+//! is positive definite and solved by Cholesky; the accuracy of such a step only affects how fast
 //! the iteration converges, not where: the gradient Φᵀr it is driven by is formed without squaring.
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
@@ -121,10 +121,16 @@ impl NormalEquations {
             }
         }
         let rhs = DVector::<f64>::from_fn(p, |j, _| self.gradient[j] * scale[j]);
-        // Cholesky is exact and fast for the well-posed case; the SVD handles rank deficiency.
-        let z = match m.clone().cholesky() {
-            Some(ch) if lambda > 0.0 => ch.solve(&rhs),
-            _ => {
+        // A damped system is positive definite: Cholesky. A plain least-squares one may be rank
+        // deficient: the SVD, dropping directions below a relative tolerance.
+        let cholesky = if lambda > 0.0 {
+            m.clone().cholesky()
+        } else {
+            None
+        };
+        let z = match cholesky {
+            Some(ch) => ch.solve(&rhs),
+            None => {
                 let svd = m.svd(true, true);
                 let tol = svd.singular_values.max() * 1e-12 * p as f64;
                 svd.solve(&rhs, tol).ok()?
