@@ -14,11 +14,11 @@
 //!    ([`poly::reflect_into_unit_circle`]), so the predictor 1/C stays stable throughout; roots on the
 //!    circle are pulled in to modulus [`C_MAX_ROOT_MODULUS`].
 //! 3. **Stop** when an accepted step lowers V by less than `tolerance` relative to V, when no λ up to
-//!    10⁸ lowers V (a minimum to working precision), or after `max_iterations` (see [`super::lm`]).
+//!    10⁸ lowers V (a minimum to working precision), or after `max_iterations`.
 //! 4. With [`Focus::Simulation`], steps 2–3 are skipped: A and B are fitted on the free-run
 //!    simulation error instead and C re-estimated for them ([`super::simulation`]).
 //!
-//! The data are used as given (no detrending; see [`super::identify`] for that).
+//! The data are used as given (no detrending; see [`mod@super::identify`] for that).
 
 use thiserror::Error;
 

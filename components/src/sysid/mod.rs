@@ -6,7 +6,7 @@
 //! - [`poly`]: polynomial roots (companion-matrix eigenvalues), stability, reflection.
 //! - [`fit`]: the prediction-error method (Hannan–Rissanen start, Levenberg–Marquardt).
 //! - [`simulation`]: the simulation-focus refinement (free-run error on A, B; C re-estimated).
-//! - [`identify`]: named signals → a model with offsets and validation metrics.
+//! - [`mod@identify`]: named signals → a model with offsets and validation metrics.
 //! - [`model`]: an identified model with names, rate, offsets and fit metrics, and its TOML file.
 //! - [`recording`]: CSV recordings (a time column and named signals) to identify from.
 //! - [`synthetic`]: seeded data from known systems, for tests and benchmarks.
