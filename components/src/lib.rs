@@ -40,6 +40,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<corrector::motion_law::MotionLawCorrector>()?;
     reg.register::<classifier::grasp::GraspDiscriminator>()?;
     reg.register::<sink::reach_scorer::ReachScorer>()?;
+    reg.register::<math::select::Select>()?;
     Ok(())
 }
 

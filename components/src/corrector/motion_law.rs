@@ -29,12 +29,18 @@ use crate::kinematics::P2;
 /// **How the line is estimated (the choice this component makes).** The line is the total-least-squares
 /// direction through the start of the hand points seen since the hand left rest
 /// ([`super::line_estimate`]), each weighted by its squared distance from the start. The points are
-/// FK(q1(t − `armax_lag_s`), q̂2(t)): the ARMAX elbow lags the movement (its inputs are 6 Hz envelopes),
-/// so it is paired with the tracker's shoulder angle of the same moment of the movement; the line is
+/// FK(q1(t − `armax_lag_s`), q̂2(t) − β): the ARMAX elbow lags the movement (its inputs are 6 Hz
+/// envelopes), so it is paired with the tracker's shoulder angle of the same moment of the movement;
+/// with `remove_rest_offset`, β is the ARMAX estimate's offset from the rest posture at the last tick of
+/// rest (a free-running model drifts between reaches, and the hand is known to leave from the start
+/// point), else 0; the line is
 /// trusted once these points have been `min_line_m` from the start. The point of the line used as the
 /// law's estimate is where the forearm's circle about the elbow at the *current* q1 crosses it (eq. 12:
 /// q2 = f1(q1, a)), taking of the two crossings the one nearer the previous corrected elbow angle — the
 /// shoulder angle, which the tracker measures well, then fixes the position along the line.
+///
+/// Eq. 20 linearises f1 about p̂, so one tick's correction is bounded by `max_correction_rad`; with
+/// the corrected elbow fed back into the ARMAX model, larger errors are removed over several ticks.
 ///
 /// **At rest and at the target** (q̇1 ≈ 0). The movement states come from the tracker: *still* is
 /// |q̇1| < `still_rate_rad_s` for `still_s`. Still with q1 within `rest_tolerance_rad` of the rest
@@ -58,6 +64,8 @@ pub struct MotionLawCorrector {
     rest_tolerance: f64,
     still_ticks: u64,
     min_line_m: f64,
+    max_correction: f64,
+    remove_rest_offset: bool,
     history: Vec<f64>,
     head: usize,
     filled: usize,
@@ -65,6 +73,8 @@ pub struct MotionLawCorrector {
     still_count: u64,
     state: MovementState,
     last_elbow: f64,
+    /// The ARMAX estimate's offset from the rest posture when the hand last left rest.
+    offset: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,6 +107,13 @@ pub struct MotionLawParams {
     /// How far from the start the points must have been before the line is trusted, m.
     #[serde(default = "min_line")]
     pub min_line_m: f64,
+    /// Subtract from the ARMAX estimate, for the line's points, its offset from the rest posture at the
+    /// last tick of rest (β below).
+    #[serde(default)]
+    pub remove_rest_offset: bool,
+    /// The largest correction q̃2 applied in one tick, rad (a bound on eq. 20's linearisation).
+    #[serde(default = "max_correction")]
+    pub max_correction_rad: f64,
 }
 
 fn gain() -> f64 {
@@ -116,6 +133,9 @@ fn rest_tolerance() -> f64 {
 }
 fn min_line() -> f64 {
     0.03
+}
+fn max_correction() -> f64 {
+    0.01
 }
 
 impl ComponentKind for MotionLawCorrector {
@@ -173,6 +193,8 @@ impl ComponentKind for MotionLawCorrector {
             rest_tolerance: p.rest_tolerance_rad,
             still_ticks: (p.still_s * hz).round() as u64,
             min_line_m: p.min_line_m,
+            max_correction: p.max_correction_rad,
+            remove_rest_offset: p.remove_rest_offset,
             history: vec![0.0; lag_ticks + 1],
             head: 0,
             filled: 0,
@@ -180,6 +202,7 @@ impl ComponentKind for MotionLawCorrector {
             still_count: 0,
             state: MovementState::Rest,
             last_elbow: rest_q2,
+            offset: 0.0,
         })
     }
 }
@@ -235,6 +258,9 @@ impl Component for MotionLawCorrector {
         let still = self.still_count >= self.still_ticks;
         self.state = if still && (q1 - self.rest_q1).abs() < self.rest_tolerance {
             self.estimate.reset();
+            if self.remove_rest_offset {
+                self.offset = q2_armax - self.arm.elbow_towards(q1, self.start);
+            }
             MovementState::Rest
         } else if still {
             MovementState::Still
@@ -242,14 +268,16 @@ impl Component for MotionLawCorrector {
             MovementState::Moving
         };
 
-        let aligned = self.arm.wrist(q1_aligned, q2_armax);
+        let aligned = self.arm.wrist(q1_aligned, q2_armax - self.offset);
         let (law, line) = self.law_point(q1, aligned);
         let p_hat = self.arm.wrist(q1, q2_armax);
         let q2 = match law {
             Some(p) => {
                 let e = [self.gain * (p[0] - p_hat[0]), self.gain * (p[1] - p_hat[1])];
                 let g = self.arm.elbow_towards_gradient(q1, p_hat);
-                q2_armax + g[0] * e[0] + g[1] * e[1]
+                let step =
+                    (g[0] * e[0] + g[1] * e[1]).clamp(-self.max_correction, self.max_correction);
+                q2_armax + step
             }
             None => q2_armax,
         };

@@ -15,6 +15,8 @@ fn params() -> MotionLawParams {
         still_s: 0.15,
         rest_tolerance_rad: 0.05,
         min_line_m: 0.03,
+        max_correction_rad: 0.5,
+        remove_rest_offset: false,
     }
 }
 
@@ -154,4 +156,20 @@ fn a_gain_outside_zero_one_is_refused() {
         p.gain = k;
         assert!(Harness::new::<MotionLawCorrector>(p, Rate::hz(1000)).is_err());
     }
+}
+
+#[test]
+fn one_ticks_correction_is_bounded() {
+    let arm = ArmGeometry::default();
+    let [q1, q2] = arm.inverse(START).unwrap();
+    let samples = vec![[q1, 0.0, q2]; 300];
+    let mut p = params();
+    p.max_correction_rad = 0.01;
+    let h = run(p, &samples, |_| q2 + 0.4);
+    let elbow = h.output_channel("elbow", 0);
+    assert!(
+        (elbow[200] - (q2 + 0.4 - 0.01)).abs() < 1e-12,
+        "{}",
+        elbow[200]
+    );
 }

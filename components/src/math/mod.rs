@@ -1,4 +1,5 @@
 //! Arithmetic on signals.
 
 pub mod gain;
+pub mod select;
 pub mod sum;

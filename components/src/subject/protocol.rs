@@ -302,7 +302,7 @@ impl Protocol {
             segments: Vec::new(),
             t: 0.0,
         };
-        for m in 0..4 {
+        for m in (0..4).filter(|_| p.mvc_block) {
             b.push(p.mvc_rest_s, still, Effort::None, Phase::Rest, [0; 3]);
             b.push(
                 p.mvc_contraction_s,

@@ -144,3 +144,13 @@ fn find_walks_forward_and_back() {
         prot.segments.last().unwrap().start_s
     );
 }
+
+#[test]
+fn a_session_without_the_mvc_block_starts_with_the_settle() {
+    let (mut p, arm) = (ProtocolParams::default(), ArmGeometry::default());
+    p.mvc_block = false;
+    let prot = Protocol::new(Session::Teleop, &p, &arm, 1).unwrap();
+    assert!(prot.segments.iter().all(|s| s.phase != Phase::Mvc));
+    assert_eq!(prot.segments[1].start_s, 2.0);
+    assert_eq!(prot.segments[1].trial, 1);
+}

@@ -1,0 +1,90 @@
+//! `math.select`: picks channels of a wider signal, out[i] = in[channels[i]].
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Copies the listed channels of `in`, in the listed order: `out[i] = in[channels[i]]` (e.g. the two
+/// elbow-muscle channels of a four-channel EMG signal for the elbow model).
+///
+/// Ports: `in` (f64 × `width`), `out` (f64 × `channels.len()`), same unit.
+///
+/// Choices: a channel may be listed more than once; nothing is published before `in` has a sample.
+pub struct Select {
+    channels: Vec<usize>,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SelectParams {
+    /// Width of `in`.
+    pub width: usize,
+    /// The channels of `in` to copy, 0-based.
+    pub channels: Vec<usize>,
+}
+
+impl ComponentKind for Select {
+    type Params = SelectParams;
+    const KIND: &'static str = "math.select";
+    const DOC: &'static str = "Picks channels of a wider signal: out[i] = in[channels[i]].";
+
+    fn ports(p: &SelectParams) -> Result<Ports, BuildError> {
+        if p.channels.is_empty() || p.channels.iter().any(|&c| c >= p.width) {
+            return Err(BuildError::param(
+                "channels",
+                format!(
+                    "must list at least one channel, each below `width` ({})",
+                    p.width
+                ),
+            ));
+        }
+        Ok(Ports::new().input("in", p.width, "signal").output(
+            "out",
+            p.channels.len(),
+            "the selected channels",
+        ))
+    }
+
+    fn build(p: SelectParams, _env: &BuildEnv) -> Result<Self, BuildError> {
+        Self::ports(&p)?;
+        Ok(Select {
+            channels: p.channels,
+        })
+    }
+}
+
+impl Component for Select {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if ctx.input_stamp(0).is_none() {
+            ctx.skip_output(0);
+            return Ok(());
+        }
+        for (i, &c) in self.channels.iter().enumerate() {
+            let v = ctx.input(0)[c];
+            ctx.output(0)[i] = v;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use myoflow_engine::{Harness, Rate, Time};
+
+    #[test]
+    fn copies_the_listed_channels_in_order() {
+        let mut h =
+            Harness::from_toml::<Select>("width = 4\nchannels = [3, 1, 1]", Rate::hz(10)).unwrap();
+        h.feed("in", Time::ZERO, &[0.5, 1.5, 2.5, 3.5]);
+        h.run_ticks(1).unwrap();
+        assert_eq!(h.last("out").unwrap(), vec![3.5, 1.5, 1.5]);
+    }
+
+    #[test]
+    fn a_channel_beyond_the_width_is_refused() {
+        assert!(Harness::from_toml::<Select>("width = 2\nchannels = [2]", Rate::hz(10)).is_err());
+    }
+}
