@@ -144,8 +144,10 @@ fn list_and_describe_show_plugin_kinds_by_path_by_name_and_from_a_graph() {
     assert!(!text(&myoflow(&["list"]).stdout).contains("tkeo.onset"));
 }
 
-/// Each muscle's MVC (biceps 1–3 s, triceps 4–6 s, FCU 7–9 s, ECU 10–12 s) is found within 100 ms of
-/// its start, and nothing is detected in the rest before the first one.
+/// Each muscle's MVC (biceps 1–3 s, triceps 4–6 s, FCU 7–9 s, ECU 10–12 s) is found within 200 ms of
+/// its start, and nothing is detected in the rest before the first one. The subject's drive rises over a
+/// 300 ms ramp and then through activation dynamics, so the energy crosses the threshold partway up the
+/// ramp (about 120 ms in), not at its first sample.
 #[test]
 fn the_emg_graph_detects_each_muscles_contraction() {
     plugin_dir();
@@ -171,8 +173,8 @@ fn the_emg_graph_detects_each_muscles_contraction() {
         assert!(
             times
                 .iter()
-                .any(|t| (mvc_start_s..mvc_start_s + 0.1).contains(t)),
-            "channel {ch}: onsets at {times:?}, none within 100 ms of {mvc_start_s} s"
+                .any(|t| (mvc_start_s..mvc_start_s + 0.2).contains(t)),
+            "channel {ch}: onsets at {times:?}, none within 200 ms of {mvc_start_s} s"
         );
     }
 }
