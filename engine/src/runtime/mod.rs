@@ -156,9 +156,20 @@ impl Runtime {
                     seed: component_seed(seed, &decl.id),
                     base_dir: graph.source.dir().to_path_buf(),
                 };
-                let entry = registry
-                    .get(&decl.kind)
-                    .expect("validated graphs name registered kinds");
+                // A graph validated against another registry may name a kind this one lacks.
+                let Some(entry) = registry.get(&decl.kind) else {
+                    errors.push(GraphError::UnknownKind {
+                        at: decl.at.clone(),
+                        component: decl.id.clone(),
+                        kind: decl.kind.clone(),
+                        suggestions: registry
+                            .similar(&decl.kind)
+                            .into_iter()
+                            .map(String::from)
+                            .collect(),
+                    });
+                    continue;
+                };
                 let component = match entry.build(&decl.params, &env) {
                     Ok(c) => c,
                     Err(e) => {
