@@ -41,6 +41,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<classifier::grasp::GraspDiscriminator>()?;
     reg.register::<sink::reach_scorer::ReachScorer>()?;
     reg.register::<math::select::Select>()?;
+    reg.register::<sink::reach_plots::ReachPlots>()?;
     Ok(())
 }
 

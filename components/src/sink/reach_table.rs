@@ -95,11 +95,12 @@ pub fn format_table(rows: &[TrialRow]) -> String {
     let false_grasps: u32 = rows.iter().map(|r| r.grasps_during_reach).sum();
     let _ = writeln!(
         s,
-        "\nMean RMS over {} reaches: ARMAX alone {:.1} mm, corrected {:.1} mm ({:.0} % lower). Grasp detected in {}/{} trials; {} grasp commands during reaches.",
+        "\nMean RMS over {} reaches: ARMAX alone {:.1} mm, corrected {:.1} mm ({:.0} % {}). Grasp detected in {}/{} trials; {} grasp commands during reaches.",
         rows.len(),
         1000.0 * armax,
         1000.0 * corrected,
-        reduction,
+        reduction.abs(),
+        if reduction >= 0.0 { "lower" } else { "higher" },
         grasped,
         rows.len(),
         false_grasps

@@ -1,0 +1,192 @@
+//! Drawing the figures of [`super::reach_plots`] with plotters' SVG backend.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::kinematics::P2;
+
+/// One recorded instant of a reach.
+#[derive(Clone, Copy, Debug)]
+pub struct PathSample {
+    pub trial: u32,
+    pub target: u32,
+    pub speed: u32,
+    /// Time since the reach started, s.
+    pub t: f64,
+    pub truth: P2,
+    pub armax: P2,
+    pub corrected: P2,
+}
+
+/// The motion-law line at one tracker sample.
+#[derive(Clone, Copy, Debug)]
+pub struct LineSample {
+    pub target: u32,
+    pub speed: u32,
+    pub theta_rad: f64,
+}
+
+fn speed_name(speed: u32) -> &'static str {
+    match speed {
+        1 => "slow",
+        2 => "medium",
+        3 => "fast",
+        _ => "speed",
+    }
+}
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+fn dist(a: P2, b: P2) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Fig. 5: hand paths (x horizontal, y vertical, tracker frame) with the motion-law lines, per speed.
+pub fn draw_paths(
+    path: &Path,
+    target: u32,
+    samples: &[PathSample],
+    lines: &[LineSample],
+    start: P2,
+    line_length: f64,
+) -> DrawResult {
+    let speeds = samples.iter().map(|s| s.speed).max().unwrap_or(1).max(1);
+    let root = SVGBackend::new(path, (420 * speeds, 440)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, speeds as usize));
+    for (speed, panel) in (1..=speeds).zip(panels.iter()) {
+        let mine: Vec<&PathSample> = samples
+            .iter()
+            .filter(|s| s.target == target && s.speed == speed)
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let all = mine
+            .iter()
+            .flat_map(|s| [s.truth, s.armax, s.corrected])
+            .chain(std::iter::once(start));
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in all {
+            x0 = x0.min(p[0]);
+            x1 = x1.max(p[0]);
+            y0 = y0.min(p[1]);
+            y1 = y1.max(p[1]);
+        }
+        let pad = 0.03;
+        let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("T{target}, {}", speed_name(speed)),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(32)
+            .y_label_area_size(46)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .light_line_style(WHITE)
+            .draw()?;
+        let grey = RGBColor(190, 190, 190);
+        for l in lines
+            .iter()
+            .filter(|l| l.target == target && l.speed == speed)
+        {
+            let end = [
+                start[0] + line_length * l.theta_rad.cos(),
+                start[1] + line_length * l.theta_rad.sin(),
+            ];
+            chart.draw_series(LineSeries::new(
+                [(start[0], start[1]), (end[0], end[1])],
+                grey.stroke_width(1),
+            ))?;
+        }
+        let series: [(&str, RGBColor, fn(&PathSample) -> P2); 3] = [
+            ("true", BLACK, |s| s.truth),
+            ("ARMAX only", RED, |s| s.armax),
+            ("corrected", BLUE, |s| s.corrected),
+        ];
+        for (name, colour, pick) in series {
+            chart
+                .draw_series(LineSeries::new(
+                    mine.iter().map(|s| {
+                        let p = pick(s);
+                        (p[0], p[1])
+                    }),
+                    colour.stroke_width(2),
+                ))?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Fig. 6: distance between the estimated and the true hand over the reach, per speed.
+pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResult {
+    let speeds = samples.iter().map(|s| s.speed).max().unwrap_or(1).max(1);
+    let root = SVGBackend::new(path, (420 * speeds, 320)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, speeds as usize));
+    for (speed, panel) in (1..=speeds).zip(panels.iter()) {
+        let mine: Vec<&PathSample> = samples
+            .iter()
+            .filter(|s| s.target == target && s.speed == speed)
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let t1 = mine.iter().map(|s| s.t).fold(0.0, f64::max).max(0.1);
+        let e1 = mine
+            .iter()
+            .map(|s| 1000.0 * dist(s.armax, s.truth).max(dist(s.corrected, s.truth)))
+            .fold(0.0, f64::max)
+            .max(1.0);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("T{target}, {}", speed_name(speed)),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(32)
+            .y_label_area_size(46)
+            .build_cartesian_2d(0.0..t1, 0.0..1.1 * e1)?;
+        chart
+            .configure_mesh()
+            .x_desc("time in the reach (s)")
+            .y_desc("distance error (mm)")
+            .light_line_style(WHITE)
+            .draw()?;
+        let series: [(&str, RGBColor, fn(&PathSample) -> P2); 2] = [
+            ("ARMAX only", RED, |s| s.armax),
+            ("corrected", BLUE, |s| s.corrected),
+        ];
+        for (name, colour, pick) in series {
+            chart
+                .draw_series(LineSeries::new(
+                    mine.iter().map(|s| (s.t, 1000.0 * dist(pick(s), s.truth))),
+                    colour.stroke_width(2),
+                ))?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        let _ = mine.first().map(|s| s.trial);
+    }
+    root.present()?;
+    Ok(())
+}
