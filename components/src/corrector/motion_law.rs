@@ -36,8 +36,10 @@ use crate::kinematics::P2;
 /// point), else 0; the line is
 /// trusted once these points have been `min_line_m` from the start. The point of the line used as the
 /// law's estimate is where the forearm's circle about the elbow at the *current* q1 crosses it (eq. 12:
-/// q2 = f1(q1, a)), taking of the two crossings the one nearer the previous corrected elbow angle — the
-/// shoulder angle, which the tracker measures well, then fixes the position along the line.
+/// q2 = f1(q1, a)), taking of the two crossings the one nearer the ARMAX estimate (tracking the
+/// previous corrected angle instead follows a wrong crossing once it has been taken: 28.1 mm against
+/// 26.1 mm mean RMS on the shipped graph) — the shoulder angle, which the tracker measures well, then
+/// fixes the position along the line.
 ///
 /// Eq. 20 linearises f1 about p̂, so one tick's correction is bounded by `max_correction_rad`; with
 /// the corrected elbow fed back into the ARMAX model, larger errors are removed over several ticks.
@@ -72,7 +74,6 @@ pub struct MotionLawCorrector {
     estimate: LineEstimate,
     still_count: u64,
     state: MovementState,
-    last_elbow: f64,
     /// The ARMAX estimate's offset from the rest posture when the hand last left rest.
     offset: f64,
 }
@@ -201,7 +202,6 @@ impl ComponentKind for MotionLawCorrector {
             estimate: LineEstimate::default(),
             still_count: 0,
             state: MovementState::Rest,
-            last_elbow: rest_q2,
             offset: 0.0,
         })
     }
@@ -219,7 +219,7 @@ impl MotionLawCorrector {
     }
 
     /// The law's hand point for shoulder angle `q1`, if it has one; also the trusted line.
-    fn law_point(&mut self, q1: f64, aligned: P2) -> (Option<P2>, Option<Line>) {
+    fn law_point(&mut self, q1: f64, aligned: P2, q2_armax: f64) -> (Option<P2>, Option<Line>) {
         if self.state == MovementState::Rest {
             return (Some(self.start), None);
         }
@@ -230,7 +230,7 @@ impl MotionLawCorrector {
         let Some(line) = self.estimate.line(self.start, aligned) else {
             return (None, None);
         };
-        let point = f1(&self.arm, &line, q1, self.last_elbow).map(|(q2, _)| self.arm.wrist(q1, q2));
+        let point = f1(&self.arm, &line, q1, q2_armax).map(|(q2, _)| self.arm.wrist(q1, q2));
         (point, Some(line))
     }
 }
@@ -269,7 +269,7 @@ impl Component for MotionLawCorrector {
         };
 
         let aligned = self.arm.wrist(q1_aligned, q2_armax - self.offset);
-        let (law, line) = self.law_point(q1, aligned);
+        let (law, line) = self.law_point(q1, aligned, q2_armax);
         let p_hat = self.arm.wrist(q1, q2_armax);
         let q2 = match law {
             Some(p) => {
@@ -281,7 +281,6 @@ impl Component for MotionLawCorrector {
             }
             None => q2_armax,
         };
-        self.last_elbow = q2;
         ctx.set_scalar(0, q2);
         match law {
             Some(p) => ctx.set_output(1, &p),
