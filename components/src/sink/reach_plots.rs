@@ -130,7 +130,7 @@ impl Component for ReachPlots {
         let (target, speed) = (prot[1] as u32, prot[2] as u32);
         let t = now - self.reach_start_s;
         let xy = |v: &[f64]| [v[0], v[1]];
-        if self.reach_tick % self.every_ticks == 0 && self.paths.len() < self.paths.capacity() {
+        if self.reach_tick.is_multiple_of(self.every_ticks) && self.paths.len() < self.paths.capacity() {
             self.paths.push(PathSample {
                 trial,
                 target,
@@ -142,7 +142,7 @@ impl Component for ReachPlots {
             });
         }
         let line = ctx.input(4);
-        if self.reach_tick % self.line_every_ticks == 0
+        if self.reach_tick.is_multiple_of(self.line_every_ticks)
             && line[1] == 1.0
             && self.lines.len() < self.lines.capacity()
         {
