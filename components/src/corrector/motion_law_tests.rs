@@ -16,6 +16,7 @@ fn params() -> MotionLawParams {
         rest_tolerance_rad: 0.05,
         min_line_m: 0.03,
         max_correction_rad: 0.5,
+        full_gain_after_m: 0.0,
         remove_rest_offset: false,
     }
 }
@@ -172,4 +173,23 @@ fn one_ticks_correction_is_bounded() {
         "{}",
         elbow[200]
     );
+}
+
+#[test]
+fn the_gain_grows_with_the_stretch_the_line_was_fitted_on() {
+    // The lagging estimate of the test above, with full gain only after 0.2 m: early in the reach the
+    // correction is smaller than k times the error.
+    let samples = reach();
+    let lagged = |k: usize| samples[k.saturating_sub(100)][2];
+    let (mut full, mut grown) = (params(), params());
+    grown.full_gain_after_m = 0.2;
+    full.full_gain_after_m = 0.0;
+    let (hf, hg) = (run(full, &samples, lagged), run(grown, &samples, lagged));
+    let (ef, eg) = (hf.output_channel("elbow", 0), hg.output_channel("elbow", 0));
+    let k = 1000;
+    assert!(
+        (eg[k] - lagged(k)).abs() < (ef[k] - lagged(k)).abs(),
+        "tick {k}"
+    );
+    assert!((eg[k] - lagged(k)).abs() > 0.0);
 }
