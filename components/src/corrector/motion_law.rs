@@ -103,10 +103,13 @@ pub struct MotionLawParams {
     /// How far the ARMAX estimate lags the movement, s.
     #[serde(default = "lag")]
     pub armax_lag_s: f64,
+    /// |q̇1| below this is "not moving", rad/s.
     #[serde(default = "still_rate")]
     pub still_rate_rad_s: f64,
+    /// How long "not moving" must last to be still, s.
     #[serde(default = "still")]
     pub still_s: f64,
+    /// How close q1 must be to the rest posture's for "still" to be rest, rad.
     #[serde(default = "rest_tolerance")]
     pub rest_tolerance_rad: f64,
     /// How far from the start the points must have been before the line is trusted, m.
@@ -129,7 +132,7 @@ fn gain() -> f64 {
     0.5
 }
 fn lag() -> f64 {
-    0.1
+    0.0
 }
 fn still_rate() -> f64 {
     0.1

@@ -85,16 +85,22 @@ pub struct SimulatedArmSubjectParams {
     /// wrist flexion–extensions).
     #[serde(default)]
     pub session: Session,
+    /// Segment lengths and acromion position (tracker frame), m.
     #[serde(default)]
     pub arm: ArmGeometry,
+    /// The upper-arm position tracker.
     #[serde(default)]
     pub tracker: TrackerParams,
+    /// Rest point, targets T1–T5, speeds, timings, grasp burst, identification movements.
     #[serde(default)]
     pub protocol: ProtocolParams,
+    /// Segment inertia and passive joint stiffness and damping.
     #[serde(default)]
     pub body: BodyParams,
+    /// Torque → drive (co-contraction, curvature), electromechanical delay, activation dynamics.
     #[serde(default)]
     pub muscles: MuscleParams,
+    /// EMG amplitude at MVC and sensor noise.
     #[serde(default)]
     pub emg: EmgParams,
     /// σ of the camera markers' angle noise, rad.
