@@ -42,6 +42,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<sink::reach_scorer::ReachScorer>()?;
     reg.register::<math::select::Select>()?;
     reg.register::<sink::reach_plots::ReachPlots>()?;
+    reg.register::<math::concat::Concat>()?;
     Ok(())
 }
 

@@ -1,5 +1,6 @@
 //! Arithmetic on signals.
 
+pub mod concat;
 pub mod gain;
 pub mod select;
 pub mod sum;
