@@ -130,7 +130,9 @@ impl Component for ReachPlots {
         let (target, speed) = (prot[1] as u32, prot[2] as u32);
         let t = now - self.reach_start_s;
         let xy = |v: &[f64]| [v[0], v[1]];
-        if self.reach_tick.is_multiple_of(self.every_ticks) && self.paths.len() < self.paths.capacity() {
+        if self.reach_tick.is_multiple_of(self.every_ticks)
+            && self.paths.len() < self.paths.capacity()
+        {
             self.paths.push(PathSample {
                 trial,
                 target,
