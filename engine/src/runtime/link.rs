@@ -52,7 +52,9 @@ impl LinkBuffer {
             return false;
         }
         self.times[self.head] = t;
-        self.values[self.head * self.width..(self.head + 1) * self.width].copy_from_slice(values);
+        // Element by element: for the usual few channels this beats a call to memcpy.
+        let slot = &mut self.values[self.head * self.width..(self.head + 1) * self.width];
+        slot.iter_mut().zip(values).for_each(|(d, s)| *d = *s);
         self.head = (self.head + 1) & (self.cap - 1);
         self.len = (self.len + 1).min(self.cap);
         self.pushed += 1;
@@ -213,7 +215,11 @@ impl Reader {
 }
 
 fn set(input: &mut InputState, values: &[f64], stamp: Time) {
-    input.values.copy_from_slice(values);
+    input
+        .values
+        .iter_mut()
+        .zip(values)
+        .for_each(|(d, s)| *d = *s);
     input.stamp = Some(stamp);
 }
 

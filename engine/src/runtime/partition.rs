@@ -189,28 +189,30 @@ impl Partition {
         &mut self,
         end: Time,
         mode: ClockMode,
-        clock: WallClock,
+        mut clock: WallClock,
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
-        loop {
-            let Some(now) = self.nodes.iter().map(|n| n.clock.time()).min() else {
-                return Ok(());
-            };
-            if now >= end {
-                return Ok(());
-            }
+        let Some(mut now) = self.nodes.iter().map(|n| n.clock.time()).min() else {
+            return Ok(());
+        };
+        while now < end {
             if abort.load(Ordering::Relaxed) {
                 return Err(RunError::Aborted);
             }
             if mode == ClockMode::Wall {
                 clock.wait_until(now);
             }
+            // One pass steps the components due now and finds the next instant.
+            let mut next = Time(u64::MAX);
             for k in 0..self.nodes.len() {
                 if self.nodes[k].clock.time() == now {
                     self.step_node(k, now, mode, clock, abort)?;
                 }
+                next = next.min(self.nodes[k].clock.time());
             }
+            now = next;
         }
+        Ok(())
     }
 
     fn step_node(
