@@ -206,10 +206,9 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
             2.0 * ramp(j * PERIOD_NS),
             "y = {y} at {t} ns is not twice a ramp sample"
         );
-        assert!(
-            j <= k && k - j <= 2,
-            "gain read sample {j}, the recorder {k}"
-        );
+        // Each consuming link has its own zenoh subscription, drained when its consumer steps, so in wall
+        // clock the two may hold different newest samples at one instant — by a sample or two either way.
+        assert!(j.abs_diff(k) <= 2, "gain read sample {j}, the recorder {k}");
         let lag_ns = t - k * PERIOD_NS;
         lags.push(lag_ns);
         let one_process_y = 2.0 * ramp(t);
