@@ -4,6 +4,7 @@
 
 mod channel;
 mod network;
+mod queue;
 mod script;
 mod tap;
 #[cfg(feature = "zenoh")]

@@ -8,9 +8,8 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 
-use crossbeam_channel::{unbounded, Receiver, RecvTimeoutError, Sender};
+use crossbeam_channel::{unbounded, Sender};
 use hdrhistogram::Histogram;
 use zenoh::pubsub::Subscriber;
 use zenoh::{Session, Wait};
@@ -20,12 +19,9 @@ use super::wire::{self, Kind};
 use crate::port::PortType;
 use crate::runtime::LinkBuffer;
 use crate::time::Time;
+use crate::transport::queue::{Msg, QueueIn};
 use crate::transport::{Inbound, NetworkError, Topic, TransportError};
 
-/// Widths up to this travel inline in the consumer's queue, so queueing a sample never allocates.
-const INLINE: usize = 16;
-/// How often a consumer waiting for a watermark re-checks the abort flag and its producer's presence.
-const POLL: Duration = Duration::from_millis(20);
 /// Malformed payloads logged one by one on a link before only every thousandth is.
 const LOGGED_MALFORMED: u64 = 10;
 
@@ -73,20 +69,6 @@ impl LinkStats {
     }
 }
 
-enum Msg {
-    Sample {
-        t: Time,
-        len: u8,
-        inline: [f64; INLINE],
-    },
-    Wide {
-        t: Time,
-        values: Box<[f64]>,
-    },
-    Watermark(Time),
-    End,
-}
-
 /// Checks, counts and queues one payload (the subscriber callback's work, apart from zenoh).
 fn on_payload(payload: &[u8], ty: PortType, stats: &Mutex<LinkStats>, tx: &Sender<Msg>) {
     let Ok(mut st) = stats.lock() else { return };
@@ -118,20 +100,7 @@ fn on_payload(payload: &[u8], ty: PortType, stats: &Mutex<LinkStats>, tx: &Sende
             st.received += 1;
             let latency = unix_now_ns().saturating_sub(frame.sent_unix_ns);
             st.latency_ns.saturating_record(latency.max(1));
-            if frame.width() <= INLINE {
-                let mut inline = [0.0; INLINE];
-                frame.copy_values(&mut inline[..frame.width()]);
-                Msg::Sample {
-                    t: frame.stamp,
-                    len: frame.width() as u8,
-                    inline,
-                }
-            } else {
-                Msg::Wide {
-                    t: frame.stamp,
-                    values: frame.values().collect(),
-                }
-            }
+            Msg::sample_with(frame.stamp, frame.width(), |dst| frame.copy_values(dst))
         }
         Kind::Watermark => Msg::Watermark(frame.stamp),
         Kind::End => Msg::End,
@@ -142,11 +111,7 @@ fn on_payload(payload: &[u8], ty: PortType, stats: &Mutex<LinkStats>, tx: &Sende
 
 /// The consumer end of a link from another host.
 pub struct ZenohInbound {
-    rx: Receiver<Msg>,
-    watermark: Time,
-    closed: bool,
-    /// A simulated-time sample stamped after the tick being read.
-    pending: Option<Msg>,
+    queue: QueueIn,
     /// Whether the producer's host is present (from its liveliness token).
     producer_present: Arc<AtomicBool>,
     link: String,
@@ -173,45 +138,12 @@ pub fn declare_inbound(
             message: e.to_string(),
         })?;
     let inbound = ZenohInbound {
-        rx,
-        watermark: Time::ZERO,
-        closed: false,
-        pending: None,
+        queue: QueueIn::new(rx),
         producer_present,
         link: link.into(),
         _subscriber: subscriber,
     };
     Ok((inbound, stats))
-}
-
-impl ZenohInbound {
-    /// Moves `msg` into `buf`, unless it is a sample at or after `until` in simulated time: that one
-    /// waits in `pending` for the consumer tick it belongs to. (A simulated-time producer may run far
-    /// ahead; delivering its future samples now would overwrite the ring before they are read.)
-    fn accept(&mut self, msg: Msg, buf: &mut LinkBuffer, until: Time, wait: bool) {
-        let stamp = match &msg {
-            Msg::Sample { t, .. } | Msg::Wide { t, .. } => Some(*t),
-            _ => None,
-        };
-        if let Some(t) = stamp.filter(|t| wait && *t >= until) {
-            // Every sample before it has arrived.
-            self.watermark = self.watermark.max(t);
-            self.pending = Some(msg);
-            return;
-        }
-        match msg {
-            Msg::Sample { t, len, inline } => {
-                buf.push(t, &inline[..len as usize]);
-                self.watermark = self.watermark.max(Time(t.0 + 1));
-            }
-            Msg::Wide { t, values } => {
-                buf.push(t, &values);
-                self.watermark = self.watermark.max(Time(t.0 + 1));
-            }
-            Msg::Watermark(t) => self.watermark = self.watermark.max(t),
-            Msg::End => self.closed = true,
-        }
-    }
 }
 
 impl Inbound for ZenohInbound {
@@ -222,28 +154,14 @@ impl Inbound for ZenohInbound {
         wait: bool,
         abort: &AtomicBool,
     ) -> Result<(), TransportError> {
-        while let Some(msg) = self.pending.take().or_else(|| self.rx.try_recv().ok()) {
-            self.accept(msg, buf, until, wait);
-            if self.pending.is_some() {
-                return Ok(());
+        let (present, link) = (&self.producer_present, &self.link);
+        self.queue.sync(buf, until, wait, abort, || {
+            let alive = present.load(Ordering::Relaxed);
+            if !alive {
+                tracing::warn!(link = %link, "the producer's host is gone; this link stops waiting for it and its input goes stale");
             }
-        }
-        while wait && !self.closed && self.watermark < until {
-            match self.rx.recv_timeout(POLL) {
-                Ok(msg) => self.accept(msg, buf, until, wait),
-                Err(RecvTimeoutError::Timeout) => {
-                    if abort.load(Ordering::Relaxed) {
-                        return Err(TransportError::Aborted);
-                    }
-                    if !self.producer_present.load(Ordering::Relaxed) {
-                        tracing::warn!(link = %self.link, "the producer's host is gone; this link stops waiting for it and its input goes stale");
-                        self.closed = true;
-                    }
-                }
-                Err(RecvTimeoutError::Disconnected) => self.closed = true,
-            }
-        }
-        Ok(())
+            alive
+        })
     }
 }
 
