@@ -234,6 +234,31 @@ impl<'a> StepContext<'a> {
     pub fn set_bool(&mut self, i: usize, ch: usize, value: bool) {
         self.output(i)[ch] = if value { 1.0 } else { 0.0 };
     }
+    /// Writes `f(ch, input[ch])` to channel `ch` of `output` for every channel — the shape of every
+    /// element-wise filter. Before `input` has received its first sample nothing is published (consumers
+    /// see no placeholder zeros) and it returns false. `input` and `output` must have the same width.
+    pub fn map_channels(
+        &mut self,
+        input: usize,
+        output: usize,
+        mut f: impl FnMut(usize, f64) -> f64,
+    ) -> bool {
+        if self.inputs[input].stamp.is_none() {
+            self.skip_output(output);
+            return false;
+        }
+        let out = &mut self.outputs[output];
+        out.publish = true;
+        for (ch, (y, &x)) in out
+            .values
+            .iter_mut()
+            .zip(&self.inputs[input].values)
+            .enumerate()
+        {
+            *y = f(ch, x);
+        }
+        true
+    }
     /// Publishes nothing on output `i` this tick (consumers keep what they had).
     pub fn skip_output(&mut self, i: usize) {
         self.outputs[i].publish = false;

@@ -118,14 +118,8 @@ impl ComponentKind for Butterworth {
 
 impl Component for Butterworth {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        if ctx.input_stamp(0).is_none() {
-            ctx.skip_output(0);
-            return Ok(());
-        }
-        for (ch, filter) in self.filters.iter_mut().enumerate() {
-            let x = ctx.input(0)[ch];
-            ctx.output(0)[ch] = filter.process(x);
-        }
+        let filters = &mut self.filters;
+        ctx.map_channels(0, 0, |ch, x| filters[ch].process(x));
         Ok(())
     }
 }

@@ -19,7 +19,6 @@ use serde::{Deserialize, Serialize};
 pub struct InverseLog {
     lo: f64,
     hi: f64,
-    channels: usize,
 }
 
 #[derive(Debug, Deserialize, Serialize, JsonSchema)]
@@ -71,27 +70,18 @@ impl ComponentKind for InverseLog {
         Ok(InverseLog {
             lo: p.clip[0],
             hi: p.clip[1],
-            channels: p.channels,
         })
     }
 }
 
 impl Component for InverseLog {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        if ctx.input_stamp(0).is_none() {
-            ctx.skip_output(0);
-            return Ok(());
-        }
-        for ch in 0..self.channels {
+        let (lo, hi) = (self.lo, self.hi);
+        ctx.map_channels(0, 0, |_, x| {
             // NaN compares false everywhere; treat it as no activity rather than passing it on.
-            let x = ctx.input(0)[ch];
-            let u = if x.is_nan() {
-                self.lo
-            } else {
-                x.clamp(self.lo, self.hi)
-            };
-            ctx.output(0)[ch] = inverse_log(u);
-        }
+            let u = if x.is_nan() { lo } else { x.clamp(lo, hi) };
+            inverse_log(u)
+        });
         Ok(())
     }
 }

@@ -13,9 +13,7 @@ use serde::{Deserialize, Serialize};
 ///
 /// Choices: until `in` has received its first sample `out` publishes nothing (rather than `|0|`), so a
 /// consumer can tell "no signal yet" from "a zero signal". `|−0.0|` is `+0.0`.
-pub struct Rectifier {
-    channels: usize,
-}
+pub struct Rectifier;
 
 #[derive(Debug, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -47,22 +45,13 @@ impl ComponentKind for Rectifier {
 
     fn build(p: RectifierParams, _env: &BuildEnv) -> Result<Self, BuildError> {
         Self::ports(&p)?;
-        Ok(Rectifier {
-            channels: p.channels,
-        })
+        Ok(Rectifier)
     }
 }
 
 impl Component for Rectifier {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        if ctx.input_stamp(0).is_none() {
-            ctx.skip_output(0);
-            return Ok(());
-        }
-        for ch in 0..self.channels {
-            let x = ctx.input(0)[ch];
-            ctx.output(0)[ch] = x.abs();
-        }
+        ctx.map_channels(0, 0, |_, x| x.abs());
         Ok(())
     }
 }
