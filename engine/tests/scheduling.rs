@@ -5,6 +5,7 @@ mod support;
 
 use std::path::Path;
 
+use myoflow_engine::runtime::Percentiles;
 use myoflow_engine::{load_str, ClockMode, Plan, Resample, RunOptions, Runtime, Span, Time};
 
 fn runtime(text: &str) -> Runtime {
@@ -294,6 +295,19 @@ fn wall_clock_runs_in_real_time_and_reports_lateness() {
     );
     let fast = report.components.iter().find(|c| c.id == "fast").unwrap();
     assert_eq!(fast.steps, 50);
-    assert!(fast.lateness_ns.max > 0, "lateness is measured");
+    // Lateness is recorded in wall clock only (a simulated run leaves it empty), and no tick of a 50 ms
+    // run can start later than the run lasted.
+    let l = fast.lateness_ns;
+    assert!(l.p50 >= 1 && l.p99 >= l.p50 && l.max >= l.p99, "{l:?}");
+    assert!(l.max < report.wall.as_nanos() as u64, "{l:?}");
     assert!(report.table().contains("late p99"));
+    let sim = runtime(CHAIN)
+        .run(RunOptions {
+            clock: ClockMode::Sim,
+            duration: Some(Span::from_millis(50)),
+        })
+        .unwrap();
+    let sim_fast = sim.components.iter().find(|c| c.id == "fast").unwrap();
+    assert_eq!(sim_fast.lateness_ns, Percentiles::default());
+    assert!(!sim.table().contains("late p99"));
 }
