@@ -265,3 +265,12 @@ fn several_errors_are_all_reported_in_file_order() {
     assert!(matches!(errs[0], GraphError::UnknownKind { .. }));
     assert!(matches!(errs[1], GraphError::BadTime { .. }));
 }
+
+#[test]
+fn a_link_to_a_component_that_failed_its_own_checks_is_not_reported_twice() {
+    let msg = only_error_at(
+        &graph("[components.src]\nkind = \"test.rampp\"\nrate = \"1 kHz\"\n[components.f]\nkind = \"test.pass\"\nrate = \"1 kHz\"\ninputs = { in = \"src.out\" }\n"),
+        5,
+    );
+    assert!(msg.contains("unknown kind `test.rampp`"), "{msg}");
+}

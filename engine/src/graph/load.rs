@@ -333,7 +333,7 @@ impl Loader<'_> {
             return None;
         };
         let Some(&pi) = index.get(target) else {
-            if !self.registry_knows_nothing_of(target, decls) {
+            if self.already_reported(target) {
                 return None;
             }
             let suggestions = decls
@@ -424,9 +424,10 @@ impl Loader<'_> {
         })
     }
 
-    /// A link to a component that exists in the file but failed its own checks is not reported again.
-    fn registry_knows_nothing_of(&self, target: &str, _decls: &[ComponentDecl]) -> bool {
-        !self.errors.iter().any(|e| match e {
+    /// Whether `target` is a component of the file that failed its own checks (so a link to it is not
+    /// reported again as a link to an unknown component).
+    fn already_reported(&self, target: &str) -> bool {
+        self.errors.iter().any(|e| match e {
             GraphError::UnknownKind { component, .. }
             | GraphError::BadParam { component, .. }
             | GraphError::InvalidParams { component, .. } => component == target,
