@@ -7,7 +7,8 @@ use std::sync::OnceLock;
 use myoflow_engine::{load_str, ClockMode, Plan, RunOptions, Runtime};
 
 /// The scorer's `trial` rows: trial, target, speed, reach s, RMS ARMAX m, RMS corrected m, final ARMAX
-/// m, final corrected m, grasp delay s (−1: none), grasps during the reach.
+/// m, final corrected m, grasp delay s (−1: none), grasps during the reach, RMS corrected with the
+/// true line m.
 fn trials() -> &'static Vec<Vec<f64>> {
     static TRIALS: OnceLock<Vec<Vec<f64>>> = OnceLock::new();
     TRIALS.get_or_init(|| {
@@ -68,21 +69,53 @@ fn the_armax_estimate_alone_stays_within_a_few_centimetres() {
     );
 }
 
-/// The issue's acceptance criterion. It does not hold yet: the line the motion law needs cannot be
-/// recovered from the tracker alone (eq. 17 is satisfied by every line, see `corrector.motion_law`), and
-/// the line fitted to the ARMAX estimate's own points is not better than the estimate; the
-/// correction currently raises the mean RMS error.
-#[test]
-#[ignore = "the motion-law correction does not yet lower the RMS hand error by 50 % (issue 5 report)"]
-fn the_motion_law_correction_halves_the_rms_hand_error() {
+fn mean(column: usize) -> f64 {
     let t = trials();
-    let armax = t.iter().map(|r| r[4]).sum::<f64>();
-    let corrected = t.iter().map(|r| r[5]).sum::<f64>();
+    t.iter().map(|r| r[column]).sum::<f64>() / t.len() as f64
+}
+
+/// The correction step itself (eqs. 18–20), given the line: the graph's second corrector gets the
+/// subject's true reach line, and its estimate must be less than half as far off as ARMAX alone.
+#[test]
+fn with_the_true_line_the_correction_halves_the_rms_hand_error() {
+    let (armax, true_line) = (mean(4), mean(10));
+    assert!(
+        trials().iter().all(|r| r[10] >= 0.0),
+        "every trial scored"
+    );
+    assert!(
+        true_line <= 0.5 * armax,
+        "mean RMS with the true line {:.1} mm vs ARMAX alone {:.1} mm",
+        1000.0 * true_line,
+        1000.0 * armax
+    );
+}
+
+/// With the line estimated from the ARMAX estimate's own points, the correction must at least help.
+#[test]
+fn with_the_estimated_line_the_correction_lowers_the_rms_hand_error() {
+    let (armax, corrected) = (mean(4), mean(5));
+    assert!(
+        corrected < armax,
+        "mean RMS corrected {:.1} mm vs ARMAX alone {:.1} mm",
+        1000.0 * corrected,
+        1000.0 * armax
+    );
+}
+
+/// The issue's acceptance criterion. It does not hold: the line the motion law needs cannot be
+/// recovered from the tracker (eq. 17 is satisfied by every line through the start, see
+/// `corrector.motion_law`), and the line fitted to the ARMAX estimate's own points is about as wrong
+/// as the estimate (8 % lower error on seed 1, against 67 % with the true line).
+#[test]
+#[ignore = "the estimated-line correction lowers the RMS hand error by 8 %, not 50 % (issue 5, blocked)"]
+fn the_motion_law_correction_halves_the_rms_hand_error() {
+    let (armax, corrected) = (mean(4), mean(5));
     assert!(
         corrected <= 0.5 * armax,
         "mean RMS corrected {:.1} mm vs ARMAX alone {:.1} mm",
-        1000.0 * corrected / t.len() as f64,
-        1000.0 * armax / t.len() as f64
+        1000.0 * corrected,
+        1000.0 * armax
     );
 }
 

@@ -38,11 +38,12 @@ use crate::kinematics::P2;
 /// law's estimate is where the forearm's circle about the elbow at the *current* q1 crosses it (eq. 12:
 /// q2 = f1(q1, a)), taking of the two crossings the one nearer the ARMAX estimate (tracking the
 /// previous corrected angle instead follows a wrong crossing once it has been taken: 28.1 mm against
-/// 26.1 mm mean RMS on the shipped graph) — the shoulder angle, which the tracker measures well, then
+/// 26.1 mm mean RMS on the shipped graph with the first elbow model) — the shoulder angle, which the tracker measures well, then
 /// fixes the position along the line.
 ///
 /// The gain grows with the stretch the line was fitted on (`full_gain_after_m`, see the params): on
-/// the shipped graph a constant k = 0.5 raises the mean RMS error by 5 %, the growing one lowers it by 4 %.
+/// the shipped graph (seed 1) a constant k = 0.5 raises the mean RMS error by 1 %, the growing one lowers
+/// it by 8 %.
 ///
 /// Eq. 20 linearises f1 about p̂, so one tick's correction is bounded by `max_correction_rad`; with
 /// the corrected elbow fed back into the ARMAX model, larger errors are removed over several ticks.
@@ -54,8 +55,15 @@ use crate::kinematics::P2;
 /// own. Still elsewhere (holding at a target) keeps the line and keeps refining it. Between leaving rest
 /// and trusting the line the ARMAX estimate passes uncorrected. The return to rest runs on the same line.
 ///
+/// **A known line.** When the optional input `known_line` is connected and its flag is 1, its θ is
+/// the line (through the start) instead of the estimate, at the full gain k from the first tick of
+/// the movement. That separates the two halves of the method: how well eqs. 18–20 correct the elbow
+/// once the line is right, and how well the line is found. `graphs/emg_teleop.toml` feeds it the
+/// simulated subject's true line in a second corrector, whose column in the table is the ceiling of
+/// the method on that subject.
+///
 /// Ports: inputs `shoulder` (q1, rad), `shoulder_rate` (q̇1, rad/s), `elbow` (q̂2 from the ARMAX
-/// model, rad); outputs `elbow` (corrected q2, rad), `law_hand` (p′, m, published while the law has a
+/// model, rad), `known_line` (optional, f64 × 2: θ rad, 1 when known); outputs `elbow` (corrected q2, rad), `law_hand` (p′, m, published while the law has a
 /// point), `line` (θ rad, 1 when trusted else 0), `state` (0 rest, 1 moving, 2 still away from rest).
 /// Feed `elbow` back into the ARMAX model's autoregression (`feedback = true`) for the paper's
 /// corrected loop.
@@ -81,6 +89,9 @@ pub struct MotionLawCorrector {
     /// The ARMAX estimate's offset from the rest posture when the hand last left rest.
     offset: f64,
 }
+
+/// The optional input carrying a known line.
+const KNOWN_LINE: usize = 3;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum MovementState {
@@ -184,6 +195,11 @@ impl ComponentKind for MotionLawCorrector {
             .input("shoulder", 1, "q1, rad")
             .input("shoulder_rate", 1, "q̇1, rad/s")
             .input("elbow", 1, "ARMAX q̂2, rad")
+            .optional_input(
+                "known_line",
+                2,
+                "θ of a line known from elsewhere, rad; 1 when known (replaces the estimate)",
+            )
             .output("elbow", 1, "corrected q2, rad")
             .output("law_hand", 2, "the motion law's hand point p′, m")
             .output("line", 2, "θ of the reach line, rad; 1 when trusted")
@@ -234,9 +250,23 @@ impl MotionLawCorrector {
     }
 
     /// The law's hand point for shoulder angle `q1`, if it has one; also the trusted line.
-    fn law_point(&mut self, q1: f64, aligned: P2, q2_armax: f64) -> (Option<P2>, Option<Line>) {
+    fn law_point(
+        &mut self,
+        q1: f64,
+        aligned: P2,
+        q2_armax: f64,
+        known: Option<f64>,
+    ) -> (Option<P2>, Option<Line>) {
         if self.state == MovementState::Rest {
             return (Some(self.start), None);
+        }
+        if let Some(theta_rad) = known {
+            let line = Line {
+                p0: self.start,
+                theta_rad,
+            };
+            let point = f1(&self.arm, &line, q1, q2_armax).map(|(q2, _)| self.arm.wrist(q1, q2));
+            return (point, Some(line));
         }
         self.estimate.add(self.start, aligned);
         if self.estimate.reach_m() < self.min_line_m {
@@ -283,10 +313,17 @@ impl Component for MotionLawCorrector {
             MovementState::Moving
         };
 
+        let known = (ctx.is_connected(KNOWN_LINE)
+            && ctx.input_stamp(KNOWN_LINE).is_some()
+            && ctx.input(KNOWN_LINE)[1] > 0.5)
+            .then(|| ctx.input(KNOWN_LINE)[0]);
         let aligned = self.arm.wrist(q1_aligned, q2_armax - self.offset);
-        let (law, line) = self.law_point(q1, aligned, q2_armax);
+        let (law, line) = self.law_point(q1, aligned, q2_armax, known);
         let p_hat = self.arm.wrist(q1, q2_armax);
-        let k = if self.state == MovementState::Rest || self.full_gain_after <= 0.0 {
+        let k = if self.state == MovementState::Rest
+            || self.full_gain_after <= 0.0
+            || known.is_some()
+        {
             self.gain
         } else {
             self.gain

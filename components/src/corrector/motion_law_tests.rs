@@ -193,3 +193,58 @@ fn the_gain_grows_with_the_stretch_the_line_was_fitted_on() {
     );
     assert!((eg[k] - lagged(k)).abs() > 0.0);
 }
+
+#[test]
+fn a_known_line_replaces_the_estimate_at_full_gain_from_the_first_moving_tick() {
+    // The estimate is 0.15 rad off throughout, so its own points define a wrong line; given the true
+    // line, each moving tick's law point is the true hand and eq. 20 removes about k of the error (the
+    // linearisation of f1 about p̂ leaves a little more).
+    let samples = reach();
+    let off = |k: usize| samples[k][2] + 0.15;
+    let theta = (TARGET[1] - START[1]).atan2(TARGET[0] - START[0]);
+    let mut p = params();
+    p.gain = 0.9;
+    p.full_gain_after_m = 0.2;
+    let mut h = Harness::new::<MotionLawCorrector>(p, Rate::hz(1000)).unwrap();
+    let r = Rate::hz(1000);
+    for (k, s) in samples.iter().enumerate() {
+        let t = r.tick_time(k as u64);
+        h.feed("shoulder", t, &[s[0]]);
+        h.feed("shoulder_rate", t, &[s[1]]);
+        h.feed("elbow", t, &[off(k)]);
+        h.feed("known_line", t, &[theta, 1.0]);
+    }
+    h.run_for(Span::from_millis(samples.len() as u64)).unwrap();
+    let (elbow, state, line) = (
+        h.output_channel("elbow", 0),
+        h.output_channel("state", 0),
+        h.output("line"),
+    );
+    let first_moving = (300..2000).find(|&k| state[k] == 1.0).unwrap();
+    for k in first_moving..1999 {
+        assert_eq!(line[k].1, vec![theta, 1.0], "tick {k}");
+        let left = (elbow[k] - samples[k][2]).abs() / 0.15;
+        assert!(left < 0.16, "tick {k}: {left} of the error left");
+    }
+}
+
+#[test]
+fn a_known_line_flagged_unknown_is_ignored() {
+    let samples = reach();
+    let off = |k: usize| samples[k][2] + 0.15;
+    let with_flag = |flag: f64| {
+        let mut h = Harness::new::<MotionLawCorrector>(params(), Rate::hz(1000)).unwrap();
+        let r = Rate::hz(1000);
+        for (k, s) in samples.iter().enumerate() {
+            let t = r.tick_time(k as u64);
+            h.feed("shoulder", t, &[s[0]]);
+            h.feed("shoulder_rate", t, &[s[1]]);
+            h.feed("elbow", t, &[off(k)]);
+            h.feed("known_line", t, &[1.0, flag]);
+        }
+        h.run_for(Span::from_millis(samples.len() as u64)).unwrap();
+        h.output_channel("elbow", 0)
+    };
+    assert_eq!(with_flag(0.0), run(params(), &samples, off).output_channel("elbow", 0));
+    assert_ne!(with_flag(1.0), with_flag(0.0));
+}

@@ -20,9 +20,10 @@ use super::reach_table::{format_table, TrialRow};
 /// and how long after arrival; and how many times it rose during the reach (false grasps).
 ///
 /// Ports: inputs `protocol` (f64 × 4), `true_hand`, `armax_hand`, `corrected_hand` (f64 × 2, m, one
-/// frame), `grasp` (bool × 1); output `trial` (f64 × 10, published on the tick a trial ends: trial,
+/// frame), `grasp` (bool × 1), optional `true_line_hand` (f64 × 2, m: the hand corrected with the true
+/// line, scored like the others); output `trial` (f64 × 11, published on the tick a trial ends: trial,
 /// target, speed, reach duration s, RMS ARMAX m, RMS corrected m, final ARMAX m, final corrected m,
-/// grasp delay s or −1, grasps during the reach).
+/// grasp delay s or −1, grasps during the reach, RMS with the true line m or −1 when not connected).
 ///
 /// At `stop` it formats the table (Markdown, [`super::reach_table`]) and writes it to `table_path`
 /// (relative to the graph's directory) and, with `print = true`, to standard output — this sink is the
@@ -46,6 +47,7 @@ struct Accumulator {
     reach_ticks: u64,
     sum_armax: f64,
     sum_corrected: f64,
+    sum_true_line: Option<f64>,
     arrived_at: Option<f64>,
     last_grasp: bool,
 }
@@ -67,6 +69,9 @@ fn max_trials() -> usize {
     64
 }
 
+/// The optional input of the hand corrected with the true line.
+const TRUE_LINE_HAND: usize = 5;
+
 fn distance(a: &[f64], b: &[f64]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
@@ -86,6 +91,7 @@ impl ReachScorer {
         let n = acc.reach_ticks as f64;
         row.rms_armax_m = (acc.sum_armax / n).sqrt();
         row.rms_corrected_m = (acc.sum_corrected / n).sqrt();
+        row.rms_true_line_m = acc.sum_true_line.map(|sum| (sum / n).sqrt());
         if self.rows.len() < self.max_trials {
             self.rows.push(row);
         } else {
@@ -116,7 +122,12 @@ impl ComponentKind for ReachScorer {
                 "hand point from the corrected estimate, m",
             )
             .bool_input("grasp", 1, "gripper command")
-            .output("trial", 10, "one trial's scores (see the doc)"))
+            .optional_input(
+                "true_line_hand",
+                2,
+                "hand point corrected with the true reach line (the method's ceiling), m",
+            )
+            .output("trial", 11, "one trial's scores (see the doc)"))
     }
 
     fn build(p: ReachScorerParams, env: &BuildEnv) -> Result<Self, BuildError> {
@@ -166,6 +177,11 @@ impl Component for ReachScorer {
                     let (a, c) = (distance(ctx.input(2), truth), distance(ctx.input(3), truth));
                     acc.sum_armax += a * a;
                     acc.sum_corrected += c * c;
+                    if ctx.is_connected(TRUE_LINE_HAND) && ctx.input_stamp(TRUE_LINE_HAND).is_some()
+                    {
+                        let l = distance(ctx.input(TRUE_LINE_HAND), truth);
+                        *acc.sum_true_line.get_or_insert(0.0) += l * l;
+                    }
                     acc.reach_ticks += 1;
                     acc.row.reach_s = acc.reach_ticks as f64 * dt;
                     acc.row.final_armax_m = a;

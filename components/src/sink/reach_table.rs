@@ -17,11 +17,13 @@ pub struct TrialRow {
     pub grasp_after_s: Option<f64>,
     /// Rising edges of the grasp command while the hand was reaching.
     pub grasps_during_reach: u32,
+    /// The RMS error of the estimate corrected with the true line, when the graph scores one.
+    pub rms_true_line_m: Option<f64>,
 }
 
 impl TrialRow {
     /// The values of the scorer's `trial` output, in its documented order.
-    pub fn to_output(&self) -> [f64; 10] {
+    pub fn to_output(&self) -> [f64; 11] {
         [
             self.trial as f64,
             self.target as f64,
@@ -33,6 +35,7 @@ impl TrialRow {
             self.final_corrected_m,
             self.grasp_after_s.unwrap_or(-1.0),
             self.grasps_during_reach as f64,
+            self.rms_true_line_m.unwrap_or(-1.0),
         ]
     }
 }
@@ -66,24 +69,29 @@ pub fn format_table(rows: &[TrialRow]) -> String {
     );
     let _ = writeln!(
         s,
-        "| target | speed | reach (s) | RMS ARMAX (mm) | RMS corrected (mm) | reduction | final ARMAX (mm) | final corrected (mm) | grasp detected | after arrival (s) |"
+        "| target | speed | reach (s) | RMS ARMAX (mm) | RMS corrected (mm) | reduction | RMS true line (mm) | final ARMAX (mm) | final corrected (mm) | grasp detected | after arrival (s) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &sorted {
         let reduction = 100.0 * (1.0 - r.rms_corrected_m / r.rms_armax_m);
         let (grasped, after) = match r.grasp_after_s {
             Some(t) => ("yes", format!("{t:.3}")),
             None => ("no", "–".into()),
         };
+        let true_line = match r.rms_true_line_m {
+            Some(m) => format!("{:.1}", 1000.0 * m),
+            None => "–".into(),
+        };
         let _ = writeln!(
             s,
-            "| T{} | {} | {:.2} | {:.1} | {:.1} | {:.0} % | {:.1} | {:.1} | {} | {} |",
+            "| T{} | {} | {:.2} | {:.1} | {:.1} | {:.0} % | {} | {:.1} | {:.1} | {} | {} |",
             r.target,
             speed_name(r.speed, speeds),
             r.reach_s,
             1000.0 * r.rms_armax_m,
             1000.0 * r.rms_corrected_m,
             reduction,
+            true_line,
             1000.0 * r.final_armax_m,
             1000.0 * r.final_corrected_m,
             grasped,
@@ -105,7 +113,24 @@ pub fn format_table(rows: &[TrialRow]) -> String {
         rows.len(),
         false_grasps
     );
+    if let Some(true_line) = mean_true_line(rows) {
+        let _ = writeln!(
+            s,
+            "With the true reach line instead of the estimated one the correction gives {:.1} mm ({:.0} % lower than ARMAX alone).",
+            1000.0 * true_line,
+            100.0 * (1.0 - true_line / armax)
+        );
+    }
     s
+}
+
+/// The mean RMS error corrected with the true line, if every trial has one.
+pub fn mean_true_line(rows: &[TrialRow]) -> Option<f64> {
+    let sum = rows
+        .iter()
+        .map(|r| r.rms_true_line_m)
+        .sum::<Option<f64>>()?;
+    (!rows.is_empty()).then(|| sum / rows.len() as f64)
 }
 
 #[cfg(test)]
@@ -124,6 +149,7 @@ mod tests {
             final_corrected_m: 0.01,
             grasp_after_s: Some(0.25),
             grasps_during_reach: 0,
+            rms_true_line_m: None,
         }
     }
 
@@ -145,7 +171,7 @@ mod tests {
         let lines: Vec<&str> = table.lines().filter(|l| l.starts_with("| T")).collect();
         assert!(
             lines[0].starts_with(
-                "| T1 | slow | 1.00 | 40.0 | 20.0 | 50 % | 50.0 | 10.0 | yes | 0.250 |"
+                "| T1 | slow | 1.00 | 40.0 | 20.0 | 50 % | – | 50.0 | 10.0 | yes | 0.250 |"
             ),
             "{}",
             lines[0]
@@ -153,5 +179,21 @@ mod tests {
         assert!(lines[1].starts_with("| T1 | fast"));
         assert!(lines[2].starts_with("| T2 | slow"));
         assert!(table.contains("Grasp detected in 3/3 trials; 0 grasp commands during reaches."));
+        assert!(!table.contains("true reach line"));
+    }
+
+    #[test]
+    fn the_true_line_column_and_summary_appear_when_every_trial_has_one() {
+        let mut rows = [row(1, 1, 0.04, 0.03), row(2, 1, 0.02, 0.02)];
+        rows[0].rms_true_line_m = Some(0.01);
+        assert_eq!(mean_true_line(&rows), None, "one trial without");
+        rows[1].rms_true_line_m = Some(0.005);
+        assert!((mean_true_line(&rows).unwrap() - 0.0075).abs() < 1e-15);
+        let table = format_table(&rows);
+        assert!(table.contains("| T1 | speed 1 | 1.00 | 40.0 | 30.0 | 25 % | 10.0 |"), "{table}");
+        assert!(
+            table.contains("the correction gives 7.5 mm (75 % lower than ARMAX alone)"),
+            "{table}"
+        );
     }
 }

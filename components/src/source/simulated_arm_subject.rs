@@ -34,6 +34,10 @@ use crate::subject::protocol::{Protocol, ProtocolParams, Session};
 /// - `protocol` (f64 × 4): trial number (from 1; 0 outside trials), target (1–5), speed (1 slowest),
 ///   phase (0 rest, 1 reach, 2 hold and grasp, 3 return, 4 MVC, 5 identification movement) — what the
 ///   experimenter's log would say.
+/// - `reach_line` (f64 × 2): the straight line the current trial's hand moves on, as the direction θ
+///   (rad, x axis towards y) from the rest point to the trial's target, and 1 while a trial is on
+///   (reach, hold, return), else `[0, 0]` — ground truth like `joints`, for diagnosing the motion law
+///   (it lets a graph run the correction with the true line).
 ///
 /// Choices: the motion is prescribed by the protocol and the EMG derived from it; the drive is computed
 /// from the torques `muscles.electromechanical_delay_s` ahead; activation starts at its first drive (no
@@ -175,6 +179,11 @@ impl ComponentKind for SimulatedArmSubject {
                 "markers",
                 3,
                 "camera-measured shoulder, elbow, wrist angles, rad",
+            )
+            .output(
+                "reach_line",
+                2,
+                "θ of the trial's line from rest to target, rad; 1 during a trial",
             ))
     }
 
@@ -278,6 +287,14 @@ impl Component for SimulatedArmSubject {
                 seg.phase as u8 as f64,
             ],
         );
+        let line = match self.protocol_params.targets.get(seg.target.wrapping_sub(1) as usize) {
+            Some(target) if seg.trial > 0 => {
+                let (from, to) = (self.protocol_params.rest_m, target.position_m);
+                [(to[1] - from[1]).atan2(to[0] - from[0]), 1.0]
+            }
+            _ => [0.0, 0.0],
+        };
+        ctx.set_output(6, &line);
         Ok(())
     }
 }

@@ -119,3 +119,18 @@ fn the_protocol_output_labels_the_first_trial() {
     assert!(reach < 0.25 * 0.30, "FCU during the reach: {reach}");
     assert!(grasp > 0.45 * 0.30, "FCU during the grasp: {grasp}");
 }
+
+#[test]
+fn the_reach_line_points_from_rest_to_the_trials_target_during_the_trial_only() {
+    let p = SimulatedArmSubjectParams::default();
+    let (rest, t1) = (p.protocol.rest_m, p.protocol.targets[0].position_m);
+    let mut h = harness(1, p);
+    h.run_for(Span::from_millis(17_300)).unwrap();
+    let line = h.output("reach_line");
+    let at = |s: f64| line[(s * 1000.0) as usize].1.clone();
+    assert_eq!(at(13.0), vec![0.0, 0.0], "before the first trial");
+    let theta = (t1[1] - rest[1]).atan2(t1[0] - rest[0]);
+    for s in [14.5, 15.5, 16.7] {
+        assert_eq!(at(s), vec![theta, 1.0], "at {s} s");
+    }
+}

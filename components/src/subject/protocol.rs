@@ -111,7 +111,11 @@ impl Default for GraspParams {
 pub struct IdentificationParams {
     pub elbow_movements: usize,
     pub wrist_movements: usize,
-    /// The range the elbow extends to from rest, rad.
+    /// The range the elbow moves to from rest, rad. The default spans the reaches' own elbow range
+    /// (rest −2.33 rad; at the targets −0.92 (T4) to −1.69 rad (T5)) with a margin, as the paper
+    /// identifies its model from catching movements. The earlier default, −1.8 to −0.6, never flexed
+    /// past the rest posture: on `graphs/emg_teleop.toml` (seeds 1–3) the ARMAX hand error was then
+    /// 24.9–25.4 mm RMS against 20.9–23.8 mm now.
     pub elbow_range_rad: [f64; 2],
     /// The range the wrist moves to from rest, rad.
     pub wrist_range_rad: [f64; 2],
@@ -126,7 +130,7 @@ impl Default for IdentificationParams {
         IdentificationParams {
             elbow_movements: 10,
             wrist_movements: 10,
-            elbow_range_rad: [-1.8, -0.6],
+            elbow_range_rad: [-2.45, -0.7],
             wrist_range_rad: [-0.7, 0.5],
             duration_range_s: [0.6, 1.8],
             pause_range_s: [0.2, 0.8],
