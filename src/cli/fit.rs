@@ -27,13 +27,13 @@ pub enum FitModel {
     /// the recording's. The last --validation part is held back: the model is fitted on the rest and
     /// scored there. A progress line goes to stderr, the summary (cost V, validation fits, roots of
     /// A and C) to stdout. The paper's orders are 8/8/5 for the elbow and 12/12/5 for the wrist; on
-    /// the identification session (elbow movements 14–48 s, wrist 48–82 s):
+    /// the identification session (elbow movements 14–48.5 s, wrist 48.5–82 s):
     ///
     ///   myoflow fit armax out/emg_identification.csv --output elbow_rad \
-    ///       --inputs u_biceps,u_triceps --na 8 --nb 8 --nc 5 --from-s 14 --to-s 48 \
+    ///       --inputs u_biceps,u_triceps --na 8 --nb 8 --nc 5 --from-s 14 --to-s 48.5 \
     ///       --focus simulation -o graphs/models/elbow.toml
     ///   myoflow fit armax out/emg_identification.csv --output wrist_rad \
-    ///       --inputs u_fcu,u_ecu --na 12 --nb 12 --nc 5 --from-s 48 --to-s 82 \
+    ///       --inputs u_fcu,u_ecu --na 12 --nb 12 --nc 5 --from-s 48.5 --to-s 82 \
     ///       --focus simulation -o graphs/models/wrist.toml
     #[command(verbatim_doc_comment)]
     Armax(ArmaxArgs),

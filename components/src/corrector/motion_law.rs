@@ -72,7 +72,6 @@ pub struct MotionLawCorrector {
     start: P2,
     gain: f64,
     rest_q1: f64,
-    rest_q2: f64,
     still_rate: f64,
     rest_tolerance: f64,
     still_ticks: u64,
@@ -209,7 +208,7 @@ impl ComponentKind for MotionLawCorrector {
     fn build(p: MotionLawParams, env: &BuildEnv) -> Result<Self, BuildError> {
         Self::ports(&p)?;
         let hz = env.rate.as_hz_f64();
-        let [rest_q1, rest_q2] = p
+        let [rest_q1, _] = p
             .arm
             .inverse(p.start_m)
             .map_err(|e| BuildError::param("start_m", e))?;
@@ -219,7 +218,6 @@ impl ComponentKind for MotionLawCorrector {
             start: p.start_m,
             gain: p.gain,
             rest_q1,
-            rest_q2,
             still_rate: p.still_rate_rad_s,
             rest_tolerance: p.rest_tolerance_rad,
             still_ticks: (p.still_s * hz).round() as u64,
@@ -351,7 +349,6 @@ impl Component for MotionLawCorrector {
             None => ctx.set_output(2, &[0.0, 0.0]),
         }
         ctx.set_scalar(3, self.state as u8 as f64);
-        let _ = self.rest_q2;
         Ok(())
     }
 }

@@ -8,7 +8,7 @@ use super::{wrap_angle, P2};
 
 /// Segment lengths and the acromion position: what the paper measures with the tracker before a session.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ArmGeometry {
     /// L1, acromion to elbow, m.
     #[serde(default = "default_upper_arm")]

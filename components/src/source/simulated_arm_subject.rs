@@ -61,7 +61,7 @@ pub struct SimulatedArmSubject {
 
 /// The position tracker.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrackerParams {
     /// The sensor's distance from the acromion along the upper arm, m (before the elbow).
     pub distance_m: f64,

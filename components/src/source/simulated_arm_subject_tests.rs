@@ -134,3 +134,24 @@ fn the_reach_line_points_from_rest_to_the_trials_target_during_the_trial_only() 
         assert_eq!(at(s), vec![theta, 1.0], "at {s} s");
     }
 }
+
+#[test]
+fn a_nested_param_can_be_given_alone_the_rest_keep_their_defaults() {
+    let p: SimulatedArmSubjectParams = toml::from_str(
+        "protocol = { identification = { elbow_movements = 4 } }\n\
+         tracker = { noise_m = 0.0 }\n\
+         arm = { upper_arm_m = 0.32 }",
+    )
+    .unwrap();
+    let d = SimulatedArmSubjectParams::default();
+    assert_eq!(p.protocol.identification.elbow_movements, 4);
+    assert_eq!(
+        p.protocol.identification.wrist_movements,
+        d.protocol.identification.wrist_movements
+    );
+    assert_eq!(p.tracker.noise_m, 0.0);
+    assert_eq!(p.tracker.rate_hz, d.tracker.rate_hz);
+    assert_eq!(p.arm.upper_arm_m, 0.32);
+    assert_eq!(p.arm.forearm_m, d.arm.forearm_m);
+    assert!(toml::from_str::<SimulatedArmSubjectParams>("tracker = { nosie_m = 0.0 }").is_err());
+}

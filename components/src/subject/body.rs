@@ -22,7 +22,7 @@ pub struct Segment {
 /// The arm's segments (defaults: a 75–95 kg adult, after Winter's anthropometric tables) and the passive
 /// stiffness and damping of elbow and wrist.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct BodyParams {
     #[serde(default = "upper_arm")]
     pub upper_arm: Segment,

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 pub const MUSCLES: [&str; 4] = ["biceps", "triceps", "fcu", "ecu"];
 
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct MuscleParams {
     /// Torque at maximum voluntary contraction of biceps, triceps, FCU, ECU, N·m.
     #[serde(default = "mvc_torque")]
@@ -136,7 +136,7 @@ impl Activation {
 
 /// Step 5 parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct EmgParams {
     /// RMS of each channel at full activation, V.
     #[serde(default = "mvc_rms")]

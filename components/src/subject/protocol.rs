@@ -78,7 +78,7 @@ pub struct Target {
 
 /// The grasp burst of both forearm muscles during the hold at a target (drive fractions of MVC).
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct GraspParams {
     /// From arrival to the start of the burst, s.
     pub delay_s: f64,
@@ -107,7 +107,7 @@ impl Default for GraspParams {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdentificationParams {
     pub elbow_movements: usize,
     pub wrist_movements: usize,
