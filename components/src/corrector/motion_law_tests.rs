@@ -42,12 +42,26 @@ fn reach() -> Vec<[f64; 3]> {
 }
 
 fn run(p: MotionLawParams, samples: &[[f64; 3]], armax: impl Fn(usize) -> f64) -> Harness {
+    run_with_line(p, samples, armax, None)
+}
+
+/// As `run`, with `known_line` fed the same (θ, flag) at every tick.
+fn run_with_line(
+    p: MotionLawParams,
+    samples: &[[f64; 3]],
+    armax: impl Fn(usize) -> f64,
+    known_line: Option<[f64; 2]>,
+) -> Harness {
     let mut h = Harness::new::<MotionLawCorrector>(p, Rate::hz(1000)).unwrap();
     let r = Rate::hz(1000);
     for (k, s) in samples.iter().enumerate() {
-        h.feed("shoulder", r.tick_time(k as u64), &[s[0]]);
-        h.feed("shoulder_rate", r.tick_time(k as u64), &[s[1]]);
-        h.feed("elbow", r.tick_time(k as u64), &[armax(k)]);
+        let t = r.tick_time(k as u64);
+        h.feed("shoulder", t, &[s[0]]);
+        h.feed("shoulder_rate", t, &[s[1]]);
+        h.feed("elbow", t, &[armax(k)]);
+        if let Some(line) = known_line {
+            h.feed("known_line", t, &line);
+        }
     }
     h.run_for(Span::from_millis(samples.len() as u64)).unwrap();
     h
@@ -205,16 +219,7 @@ fn a_known_line_replaces_the_estimate_at_full_gain_from_the_first_moving_tick() 
     let mut p = params();
     p.gain = 0.9;
     p.full_gain_after_m = 0.2;
-    let mut h = Harness::new::<MotionLawCorrector>(p, Rate::hz(1000)).unwrap();
-    let r = Rate::hz(1000);
-    for (k, s) in samples.iter().enumerate() {
-        let t = r.tick_time(k as u64);
-        h.feed("shoulder", t, &[s[0]]);
-        h.feed("shoulder_rate", t, &[s[1]]);
-        h.feed("elbow", t, &[off(k)]);
-        h.feed("known_line", t, &[theta, 1.0]);
-    }
-    h.run_for(Span::from_millis(samples.len() as u64)).unwrap();
+    let h = run_with_line(p, &samples, off, Some([theta, 1.0]));
     let (elbow, state, line) = (
         h.output_channel("elbow", 0),
         h.output_channel("state", 0),
@@ -233,17 +238,7 @@ fn a_known_line_flagged_unknown_is_ignored() {
     let samples = reach();
     let off = |k: usize| samples[k][2] + 0.15;
     let with_flag = |flag: f64| {
-        let mut h = Harness::new::<MotionLawCorrector>(params(), Rate::hz(1000)).unwrap();
-        let r = Rate::hz(1000);
-        for (k, s) in samples.iter().enumerate() {
-            let t = r.tick_time(k as u64);
-            h.feed("shoulder", t, &[s[0]]);
-            h.feed("shoulder_rate", t, &[s[1]]);
-            h.feed("elbow", t, &[off(k)]);
-            h.feed("known_line", t, &[1.0, flag]);
-        }
-        h.run_for(Span::from_millis(samples.len() as u64)).unwrap();
-        h.output_channel("elbow", 0)
+        run_with_line(params(), &samples, off, Some([1.0, flag])).output_channel("elbow", 0)
     };
     assert_eq!(with_flag(0.0), run(params(), &samples, off).output_channel("elbow", 0));
     assert_ne!(with_flag(1.0), with_flag(0.0));
