@@ -1,0 +1,86 @@
+//! The EMG teleoperation experiment split over its two hosts (`graphs/emg_teleop_two_host.toml`:
+//! acquisition and estimation on one, inverse kinematics, PA-10 and gripper on the other) over zenoh on
+//! 127.0.0.1, in simulated time: it measures exactly what the one-process graph measures, and every
+//! command the acquisition host sends reaches the robot host.
+
+mod zenoh_support;
+
+use std::path::Path;
+use std::time::Duration;
+
+use zenoh_support::*;
+
+/// `graph` with its relative model and output paths made absolute (models from `graphs/`, outputs in
+/// `out`) and the acquisition host's port replaced by `port`, written into `out`.
+fn relocate(graph: &str, out: &Path, port: u16) -> std::path::PathBuf {
+    let graphs = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    let name = Path::new(graph).file_name().unwrap().to_owned();
+    let text = std::fs::read_to_string(graphs.join(&name)).expect("the graph exists");
+    let stem = Path::new(&name).file_stem().unwrap().to_string_lossy().into_owned();
+    let text = text
+        .replace(
+            "model = \"models/",
+            &format!("model = \"{}/models/", graphs.display()),
+        )
+        .replace(&format!("../out/{stem}"), &out.display().to_string())
+        .replace("tcp/127.0.0.1:7447", &format!("tcp/127.0.0.1:{port}"));
+    let path = out.join(&name);
+    std::fs::write(&path, text).expect("write the graph");
+    path
+}
+
+#[test]
+fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
+    let dir = test_dir("emg-teleop");
+    let (one, split) = (dir.join("one"), dir.join("split"));
+    std::fs::create_dir_all(&one).unwrap();
+    std::fs::create_dir_all(&split).unwrap();
+    let single = relocate("emg_teleop.toml", &one, 0);
+    let two_host = relocate("emg_teleop_two_host.toml", &split, free_port());
+    let (single, two_host) = (
+        single.to_string_lossy().into_owned(),
+        two_host.to_string_lossy().into_owned(),
+    );
+
+    let mut p = Proc::spawn(&["run", &single]);
+    assert!(p.finish(Duration::from_secs(60)).success(), "{}", p.stderr_text());
+
+    let mut robot = Proc::spawn(&["run", &two_host, "--host", "robot", "--start-timeout", "30 s"]);
+    let mut acquisition = Proc::spawn(&[
+        "run",
+        &two_host,
+        "--host",
+        "acquisition",
+        "--start-timeout",
+        "30 s",
+    ]);
+    let timeout = Duration::from_secs(120);
+    assert!(
+        acquisition.finish(timeout).success(),
+        "{}",
+        acquisition.stderr_text()
+    );
+    assert!(robot.finish(timeout).success(), "{}", robot.stderr_text());
+
+    let table = |dir: &Path| std::fs::read_to_string(dir.join("table.md")).expect("the table");
+    let (one_table, split_table) = (table(&one), table(&split));
+    assert!(one_table.contains("| T5 | fast |"), "{one_table}");
+    assert_eq!(split_table, one_table);
+
+    // The robot host got every sample in order, none lost, none malformed; the acquisition host's
+    // last 1 kHz sample comes after the 400 Hz robot's last tick, which need not wait for it.
+    let summary = robot.stdout_text();
+    for link in [
+        "hand_corrected.hand → ik.hand",
+        "human_joints.out → ik.human_joints",
+        "grasp.grasp → gripper.command",
+    ] {
+        let row = link_row(&summary, link);
+        assert!(row.received >= 76_999, "{link}: {row:?}\n{summary}");
+        assert_eq!(
+            (row.gaps, row.dropped, row.malformed),
+            (0, 0, 0),
+            "{link}\n{summary}"
+        );
+    }
+}
