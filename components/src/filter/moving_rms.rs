@@ -3,13 +3,9 @@
 use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
 };
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
+use super::moving_window::{absorb, MovingWindowParams};
 use crate::dsp::moving::MovingMeanSquare;
-
-/// The largest window accepted (samples per channel), a bound on what a param can make it allocate.
-pub const MAX_WINDOW_SAMPLES: usize = 1_000_000;
 
 /// Moving RMS: `out[i] = √( (1/n) · Σ_{k = K−n+1..K} in[i]_k² )` over the newest `n = min(K, N)`
 /// samples, `N = window_samples`, `K` the samples received so far — the usual EMG amplitude estimate.
@@ -29,33 +25,7 @@ pub struct MovingRms {
     windows: Vec<MovingMeanSquare>,
 }
 
-#[derive(Debug, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MovingRmsParams {
-    /// Window length N in input samples (1 to 1 000 000).
-    pub window_samples: usize,
-    /// Number of channels, each with its own window.
-    #[serde(default = "one")]
-    pub channels: usize,
-}
-
-fn one() -> usize {
-    1
-}
-
-/// Checks the two params every moving-window filter has.
-pub(crate) fn check_window(window_samples: usize, channels: usize) -> Result<(), BuildError> {
-    if channels == 0 {
-        return Err(BuildError::param("channels", "must be at least 1"));
-    }
-    if window_samples == 0 || window_samples > MAX_WINDOW_SAMPLES {
-        return Err(BuildError::param(
-            "window_samples",
-            format!("must be between 1 and {MAX_WINDOW_SAMPLES}, not {window_samples}"),
-        ));
-    }
-    Ok(())
-}
+pub type MovingRmsParams = MovingWindowParams;
 
 impl ComponentKind for MovingRms {
     type Params = MovingRmsParams;
@@ -63,7 +33,7 @@ impl ComponentKind for MovingRms {
     const DOC: &'static str = "Root mean square of each channel over its last N input samples.";
 
     fn ports(p: &MovingRmsParams) -> Result<Ports, BuildError> {
-        check_window(p.window_samples, p.channels)?;
+        p.check()?;
         Ok(Ports::new()
             .window_input("in", p.channels, "signal, every producer sample")
             .output(
@@ -74,23 +44,16 @@ impl ComponentKind for MovingRms {
     }
 
     fn build(p: MovingRmsParams, _env: &BuildEnv) -> Result<Self, BuildError> {
-        check_window(p.window_samples, p.channels)?;
+        p.check()?;
         Ok(MovingRms {
-            windows: (0..p.channels)
-                .map(|_| MovingMeanSquare::new(p.window_samples))
-                .collect(),
+            windows: p.windows(MovingMeanSquare::new),
         })
     }
 }
 
 impl Component for MovingRms {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        for (_, sample) in ctx.window(0).iter() {
-            for (w, &x) in self.windows.iter_mut().zip(sample) {
-                w.push(x);
-            }
-        }
-        if self.windows[0].is_empty() {
+        if !absorb(ctx, 0, &mut self.windows) {
             ctx.skip_output(0);
             return Ok(());
         }

@@ -3,10 +3,8 @@
 use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
 };
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
-use super::moving_rms::check_window;
+use super::moving_window::{absorb, MovingWindowParams};
 use crate::dsp::moving::MovingVariance as Window;
 
 /// Moving population variance: `out[i] = (1/n) · Σ_k (in[i]_k − μ_i)²` and `mean[i] = μ_i = (1/n) · Σ_k in[i]_k`
@@ -30,19 +28,7 @@ pub struct MovingVariance {
     windows: Vec<Window>,
 }
 
-#[derive(Debug, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MovingVarianceParams {
-    /// Window length N in input samples (1 to 1 000 000).
-    pub window_samples: usize,
-    /// Number of channels, each with its own window.
-    #[serde(default = "one")]
-    pub channels: usize,
-}
-
-fn one() -> usize {
-    1
-}
+pub type MovingVarianceParams = MovingWindowParams;
 
 impl ComponentKind for MovingVariance {
     type Params = MovingVarianceParams;
@@ -51,7 +37,7 @@ impl ComponentKind for MovingVariance {
         "Population variance and mean of each channel over its last N input samples.";
 
     fn ports(p: &MovingVarianceParams) -> Result<Ports, BuildError> {
-        check_window(p.window_samples, p.channels)?;
+        p.check()?;
         Ok(Ports::new()
             .window_input("in", p.channels, "signal, every producer sample")
             .output(
@@ -67,23 +53,16 @@ impl ComponentKind for MovingVariance {
     }
 
     fn build(p: MovingVarianceParams, _env: &BuildEnv) -> Result<Self, BuildError> {
-        check_window(p.window_samples, p.channels)?;
+        p.check()?;
         Ok(MovingVariance {
-            windows: (0..p.channels)
-                .map(|_| Window::new(p.window_samples))
-                .collect(),
+            windows: p.windows(Window::new),
         })
     }
 }
 
 impl Component for MovingVariance {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        for (_, sample) in ctx.window(0).iter() {
-            for (w, &x) in self.windows.iter_mut().zip(sample) {
-                w.push(x);
-            }
-        }
-        if self.windows[0].is_empty() {
+        if !absorb(ctx, 0, &mut self.windows) {
             ctx.skip_output(0);
             ctx.skip_output(1);
             return Ok(());
