@@ -23,14 +23,7 @@ const LOSS_BOUND: Duration = Duration::from_secs(1);
 fn a_killed_host_is_noticed_within_a_lease_and_rejoins_when_restarted() {
     let dir = test_dir("kill");
     let graph = SplitGraph::write(&dir, "6 s");
-    let mut a = graph.run_host("a", "wall");
-    let mut b = graph.run_host("b", "wall");
-    assert!(
-        b.wait_stderr("host `a` is present", Duration::from_secs(20))
-            .is_some(),
-        "{}",
-        b.stderr_text()
-    );
+    let (mut a, mut b) = graph.run_both_present();
     std::thread::sleep(Duration::from_millis(1500));
 
     a.kill();
@@ -102,11 +95,7 @@ fn a_killed_host_is_noticed_within_a_lease_and_rejoins_when_restarted() {
 fn payloads_that_do_not_decode_are_rejected_and_never_read() {
     let dir = test_dir("malformed");
     let graph = SplitGraph::write(&dir, "3 s");
-    let mut a = graph.run_host("a", "wall");
-    let mut b = graph.run_host("b", "wall");
-    assert!(b
-        .wait_stderr("host `a` is present", Duration::from_secs(20))
-        .is_some());
+    let (mut a, mut b) = graph.run_both_present();
     std::thread::sleep(Duration::from_millis(800));
 
     let session = tools::open(&Endpoints {

@@ -74,14 +74,7 @@ fn a_split_simulated_run_equals_the_one_process_run_bit_for_bit() {
 fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
     let dir = test_dir("wall");
     let graph = SplitGraph::write(&dir, "3 s");
-    let mut a = graph.run_host("a", "wall");
-    let mut b = graph.run_host("b", "wall");
-    assert!(
-        b.wait_stderr("host `a` is present", Duration::from_secs(20))
-            .is_some(),
-        "{}",
-        b.stderr_text()
-    );
+    let (mut a, mut b) = graph.run_both_present();
     // Past the agreed start (half a second after both are present).
     std::thread::sleep(Duration::from_millis(900));
     let (ea, eb) = (graph.endpoint_a(), graph.endpoint_b());

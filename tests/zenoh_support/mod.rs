@@ -108,6 +108,18 @@ inputs.y = "gain.out"
             "20 s",
         ])
     }
+
+    /// Both hosts in wall-clock time, returned once `b` has seen `a` (at most 20 s).
+    pub fn run_both_present(&self) -> (Proc, Proc) {
+        let (a, b) = (self.run_host("a", "wall"), self.run_host("b", "wall"));
+        assert!(
+            b.wait_stderr("host `a` is present", Duration::from_secs(20))
+                .is_some(),
+            "{}",
+            b.stderr_text()
+        );
+        (a, b)
+    }
 }
 
 /// One row of the recorder's file: graph time in ns (exact), then the values.
