@@ -61,6 +61,22 @@ fn graph_prints_dot_with_rates_and_resamplers() {
 }
 
 #[test]
+fn graph_draws_each_host_as_a_box_and_marks_the_links_between_them() {
+    let o = myoflow(&["graph", "graphs/emg_teleop_two_host.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dot = stdout(&o);
+    let robot = dot.find("subgraph \"cluster_robot\"").expect("a robot box");
+    let ik = dot.find("\"ik\" [label").expect("the ik node");
+    let subject = dot.find("\"subject\" [label").expect("the subject node");
+    assert!(subject < robot && robot < ik, "{dot}");
+    assert!(
+        dot.contains("\"grasp\" -> \"gripper\" [label=\"grasp → command\\nhold (default)\\nzenoh\", style=bold]"),
+        "{dot}"
+    );
+    assert!(dot.contains("\"rectify\" -> \"envelope\" [label=\"out → in\\nhold (default)\"];"), "{dot}");
+}
+
+#[test]
 fn list_and_describe_show_the_registry() {
     let o = myoflow(&["list"]);
     assert!(stdout(&o).contains("filter.butterworth"), "{}", stdout(&o));
