@@ -1,0 +1,130 @@
+//! Hot loops allocate nothing: once a graph has run for a while, its ticks allocate nothing until it
+//! stops. The test binary counts the heap allocations of the whole process while a probe component,
+//! the graph's first, says so: from its first step at or after `arm_after_s` until its `stop` — which
+//! comes before every other component's, so what sinks allocate to write their reports at the end is not
+//! counted, nor is what a run allocates to start.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+
+use myoflow_engine::{
+    load_str, BuildEnv, BuildError, ClockMode, Component, ComponentError, ComponentKind, Plan,
+    Ports, RunOptions, Runtime, StepContext,
+};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+struct Counting;
+
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The tests of this file count allocations of the whole process, so they take turns.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Arms the counter at its first step at or after `arm_after_s`, disarms it when it stops.
+struct AllocationProbe {
+    arm_after_s: f64,
+}
+
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+struct AllocationProbeParams {
+    arm_after_s: f64,
+}
+
+impl ComponentKind for AllocationProbe {
+    type Params = AllocationProbeParams;
+    const KIND: &'static str = "test.allocation_probe";
+    const DOC: &'static str = "Counts the process's allocations from arm_after_s until it stops.";
+
+    fn ports(_p: &AllocationProbeParams) -> Result<Ports, BuildError> {
+        Ok(Ports::new())
+    }
+    fn build(p: AllocationProbeParams, _env: &BuildEnv) -> Result<Self, BuildError> {
+        Ok(AllocationProbe {
+            arm_after_s: p.arm_after_s,
+        })
+    }
+}
+
+impl Component for AllocationProbe {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if ctx.now().as_secs_f64() >= self.arm_after_s {
+            ARMED.store(true, Ordering::Relaxed);
+        }
+        Ok(())
+    }
+    fn stop(&mut self) -> Result<(), ComponentError> {
+        ARMED.store(false, Ordering::Relaxed);
+        Ok(())
+    }
+}
+
+/// The allocations of the ticks of `graph` (a file of `graphs/`, with `edit` applied) after
+/// `arm_after_s`, run in simulated time for its own duration.
+fn allocations_after(graph: &str, edit: impl Fn(&str) -> String, arm_after_s: f64) -> u64 {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let path = Path::new("graphs").join(graph);
+    let text = edit(&std::fs::read_to_string(&path).expect("the graph exists"));
+    let first = text.find("[components.").expect("a component");
+    let text = format!(
+        "{}[components.probe]\nkind = \"test.allocation_probe\"\nrate = \"1 kHz\"\nparams = {{ arm_after_s = {arm_after_s} }}\n\n{}",
+        &text[..first],
+        &text[first..]
+    );
+    let mut registry = myoflow_components::builtin_registry();
+    registry.register::<AllocationProbe>().unwrap();
+    let graph = load_str(&text, &path, &registry).unwrap_or_else(|e| panic!("{e}"));
+    let plan = Plan::from_graph(&graph).unwrap();
+    let rt = Runtime::build(&graph, &plan, &registry, None).unwrap_or_else(|e| panic!("{e}"));
+    ALLOCATIONS.store(0, Ordering::Relaxed);
+    rt.run(RunOptions {
+        clock: ClockMode::Sim,
+        duration: None,
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(!ARMED.load(Ordering::Relaxed), "the probe stopped");
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
+
+/// The demo (60 s): 1 kHz, 400 Hz and 30 Hz components, every resampling policy, a thread group.
+#[test]
+fn the_demo_graph_allocates_nothing_per_tick() {
+    let n = allocations_after("demo.toml", |t| t.to_string(), 1.0);
+    assert_eq!(n, 0, "allocations in the demo's ticks after 1 s");
+}
+
+/// The EMG teleoperation experiment (77 s, 15 trials scored, figures drawn at the end), not printing.
+#[test]
+fn the_teleoperation_experiment_allocates_nothing_per_tick() {
+    let n = allocations_after(
+        "emg_teleop.toml",
+        |t| t.replace("print = true", "print = false"),
+        1.0,
+    );
+    assert_eq!(n, 0, "allocations in the experiment's ticks after 1 s");
+}
