@@ -199,9 +199,10 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
             2.0 * ramp(j * PERIOD_NS),
             "y = {y} at {t} ns is not twice a ramp sample"
         );
-        // Each consuming link has its own zenoh subscription, drained when its consumer steps, so in wall
-        // clock the two may hold different newest samples at one instant — by a sample or two either way.
-        assert!(j.abs_diff(k) <= 2, "gain read sample {j}, the recorder {k}");
+        // Both links are fed by the host's one subscription to the topic, in the same callback; only a
+        // sample arriving between the two consumers' steps (microseconds apart, against a 5 ms period)
+        // can put one a sample ahead.
+        assert!(j.abs_diff(k) <= 1, "gain read sample {j}, the recorder {k}");
         let lag_ns = t - k * PERIOD_NS;
         lags.push(lag_ns);
         let one_process_y = 2.0 * ramp(t);

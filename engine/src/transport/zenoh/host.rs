@@ -11,6 +11,7 @@
 //!
 //! How the hosts agree on a start is in [`super::start`].
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
@@ -24,7 +25,7 @@ use zenoh::{Session, Wait};
 use super::config::host_config;
 use super::peers::{last_chunk, Peer, Shared};
 use super::publish::{TopicOut, ZenohOutbound};
-use super::subscribe::{declare_inbound, LinkStats};
+use super::subscribe::{LinkStats, TopicSubscription};
 use crate::graph::Graph;
 use crate::runtime::ClockMode;
 use crate::transport::{HostNetwork, Inbound, NetworkError, Outbound, Start, Topic};
@@ -65,6 +66,8 @@ pub(super) struct Inner {
     pub shared: Arc<Shared>,
     pub outs: Mutex<Vec<Arc<TopicOut>>>,
     links: Mutex<Vec<Arc<Mutex<LinkStats>>>>,
+    /// One subscription per topic this host reads, shared by the links reading it.
+    subscriptions: Mutex<HashMap<String, Arc<TopicSubscription>>>,
     tokens: Mutex<Vec<LivelinessToken>>,
     _watchers: Vec<Subscriber<()>>,
     _queryables: Vec<Queryable<()>>,
@@ -196,6 +199,7 @@ impl ZenohHost {
                 shared,
                 outs: Mutex::new(Vec::new()),
                 links: Mutex::new(Vec::new()),
+                subscriptions: Mutex::new(HashMap::new()),
                 tokens: Mutex::new(Vec::new()),
                 _watchers: watchers,
                 _queryables: queryables,
@@ -319,8 +323,25 @@ impl HostNetwork for ZenohHost {
             .ok()
             .and_then(|p| p.get(producer_host).map(|peer| peer.present.clone()))
             .unwrap_or_else(|| Arc::new(AtomicBool::new(false)));
-        let (inbound, stats) =
-            declare_inbound(&self.inner.session, topic, link, producer_host, present)?;
+        let subscription = {
+            let mut subs = self
+                .inner
+                .subscriptions
+                .lock()
+                .map_err(|_| NetworkError::Declare {
+                    key: topic.key.clone(),
+                    message: "the host's subscriptions are poisoned".into(),
+                })?;
+            match subs.get(&topic.key) {
+                Some(s) => s.clone(),
+                None => {
+                    let s = TopicSubscription::declare(&self.inner.session, topic)?;
+                    subs.insert(topic.key.clone(), s.clone());
+                    s
+                }
+            }
+        };
+        let (inbound, stats) = subscription.add_link(link, producer_host, present);
         if let Ok(mut l) = self.inner.links.lock() {
             l.push(stats);
         }

@@ -69,20 +69,15 @@ impl LinkStats {
     }
 }
 
-/// Checks, counts and queues one payload (the subscriber callback's work, apart from zenoh).
-fn on_payload(payload: &[u8], ty: PortType, stats: &Mutex<LinkStats>, tx: &Sender<Msg>) {
-    let Ok(mut st) = stats.lock() else { return };
-    let frame = match wire::decode(payload, Some(ty)) {
-        Ok(f) => f,
-        Err(e) => {
-            st.malformed += 1;
-            let n = st.malformed;
-            if n <= LOGGED_MALFORMED || n % 1000 == 0 {
-                tracing::warn!(link = %st.link, key = %st.key, "rejected a payload on `{}`: {e} (expected myoflow format v{} {ty}); {n} rejected so far", st.key, wire::VERSION);
-            }
-            return;
-        }
-    };
+/// One link fed by a topic's subscription: its statistics and its consumer's queue.
+struct LinkFeed {
+    stats: Arc<Mutex<LinkStats>>,
+    tx: Sender<Msg>,
+}
+
+/// Counts one decoded frame on one link and queues it there, unless it is a duplicate or older.
+fn account(frame: &wire::Frame<'_>, feed: &LinkFeed) {
+    let Ok(mut st) = feed.stats.lock() else { return };
     let msg = match frame.kind {
         Kind::Sample => {
             match st.last_seq {
@@ -106,7 +101,103 @@ fn on_payload(payload: &[u8], ty: PortType, stats: &Mutex<LinkStats>, tx: &Sende
         Kind::End => Msg::End,
     };
     drop(st);
-    let _ = tx.send(msg);
+    let _ = feed.tx.send(msg);
+}
+
+/// Checks one payload once and counts and queues it on every link reading the topic (the subscriber
+/// callback's work, apart from zenoh).
+fn on_payload(payload: &[u8], ty: PortType, key: &str, feeds: &[LinkFeed]) {
+    match wire::decode(payload, Some(ty)) {
+        Ok(frame) => {
+            for feed in feeds {
+                account(&frame, feed);
+            }
+        }
+        Err(e) => {
+            let mut n = 0;
+            for feed in feeds {
+                if let Ok(mut st) = feed.stats.lock() {
+                    st.malformed += 1;
+                    n = n.max(st.malformed);
+                }
+            }
+            if n <= LOGGED_MALFORMED || n % 1000 == 0 {
+                tracing::warn!(key = %key, "rejected a payload on `{key}`: {e} (expected myoflow format v{} {ty}); {n} rejected so far", wire::VERSION);
+            }
+        }
+    }
+}
+
+/// A host's one subscription to a topic, feeding every link of the host that reads it. Each sample
+/// reaches all of them in the same callback, so two consumers of one output on a host agree on what
+/// has arrived as closely as two consumers in one process do (with a subscriber per link, one could
+/// be a sample or two ahead of the other at the same tick).
+pub struct TopicSubscription {
+    key: String,
+    feeds: Arc<Mutex<Vec<LinkFeed>>>,
+    _subscriber: Subscriber<()>,
+}
+
+impl TopicSubscription {
+    /// Subscribes to `topic`, with no link yet.
+    pub fn declare(session: &Session, topic: &Topic) -> Result<Arc<TopicSubscription>, NetworkError> {
+        let feeds: Arc<Mutex<Vec<LinkFeed>>> = Arc::default();
+        let (ty, key, callback_feeds) = (topic.ty, topic.key.clone(), feeds.clone());
+        let subscriber = session
+            .declare_subscriber(topic.key.clone())
+            .callback(move |sample| {
+                if let Ok(feeds) = callback_feeds.lock() {
+                    on_payload(&sample.payload().to_bytes(), ty, &key, &feeds);
+                }
+            })
+            .wait()
+            .map_err(|e| NetworkError::Declare {
+                key: topic.key.clone(),
+                message: e.to_string(),
+            })?;
+        Ok(Arc::new(TopicSubscription {
+            key: topic.key.clone(),
+            feeds,
+            _subscriber: subscriber,
+        }))
+    }
+
+    /// Adds the link named `link` (from `producer_host`) to the links this subscription feeds; returns
+    /// its inbound and its statistics.
+    pub fn add_link(
+        self: &Arc<Self>,
+        link: &str,
+        producer_host: &str,
+        producer_present: Arc<AtomicBool>,
+    ) -> (ZenohInbound, Arc<Mutex<LinkStats>>) {
+        let (tx, rx) = unbounded();
+        let stats = Arc::new(Mutex::new(LinkStats::new(link, &self.key, producer_host)));
+        if let Ok(mut feeds) = self.feeds.lock() {
+            feeds.push(LinkFeed {
+                stats: stats.clone(),
+                tx,
+            });
+        }
+        let inbound = ZenohInbound {
+            queue: QueueIn::new(rx),
+            producer_present,
+            link: link.into(),
+            _subscription: self.clone(),
+        };
+        (inbound, stats)
+    }
+}
+
+/// A subscription of its own for one link to `topic` named `link`; returns the inbound and the link's
+/// statistics. (A host shares one [`TopicSubscription`] between the links reading a topic.)
+pub fn declare_inbound(
+    session: &Session,
+    topic: &Topic,
+    link: &str,
+    producer_host: &str,
+    producer_present: Arc<AtomicBool>,
+) -> Result<(ZenohInbound, Arc<Mutex<LinkStats>>), NetworkError> {
+    Ok(TopicSubscription::declare(session, topic)?.add_link(link, producer_host, producer_present))
 }
 
 /// The consumer end of a link from another host.
@@ -115,35 +206,7 @@ pub struct ZenohInbound {
     /// Whether the producer's host is present (from its liveliness token).
     producer_present: Arc<AtomicBool>,
     link: String,
-    _subscriber: Subscriber<()>,
-}
-
-/// Subscribes to `topic` for the link named `link`; returns the inbound and the link's statistics.
-pub fn declare_inbound(
-    session: &Session,
-    topic: &Topic,
-    link: &str,
-    producer_host: &str,
-    producer_present: Arc<AtomicBool>,
-) -> Result<(ZenohInbound, Arc<Mutex<LinkStats>>), NetworkError> {
-    let stats = Arc::new(Mutex::new(LinkStats::new(link, &topic.key, producer_host)));
-    let (tx, rx) = unbounded();
-    let (st, ty) = (stats.clone(), topic.ty);
-    let subscriber = session
-        .declare_subscriber(topic.key.clone())
-        .callback(move |sample| on_payload(&sample.payload().to_bytes(), ty, &st, &tx))
-        .wait()
-        .map_err(|e| NetworkError::Declare {
-            key: topic.key.clone(),
-            message: e.to_string(),
-        })?;
-    let inbound = ZenohInbound {
-        queue: QueueIn::new(rx),
-        producer_present,
-        link: link.into(),
-        _subscriber: subscriber,
-    };
-    Ok((inbound, stats))
+    _subscription: Arc<TopicSubscription>,
 }
 
 impl Inbound for ZenohInbound {
@@ -190,15 +253,21 @@ mod tests {
 
     /// Feeds payloads through the callback's logic and the inbound's queue into a link buffer.
     fn feed(payloads: &[Vec<u8>]) -> (LinkStats, Vec<Time>) {
-        let stats = Mutex::new(LinkStats::new("a.out → b.in", "myoflow/g/a/out", "a"));
+        let stats = Arc::new(Mutex::new(LinkStats::new("a.out → b.in", "myoflow/g/a/out", "a")));
         let (tx, rx) = unbounded();
+        let feeds = [LinkFeed {
+            stats: stats.clone(),
+            tx,
+        }];
         for p in payloads {
-            on_payload(p, F64_1, &stats, &tx);
+            on_payload(p, F64_1, "myoflow/g/a/out", &feeds);
         }
+        drop(feeds);
         let mut times = Vec::new();
         while let Ok(Msg::Sample { t, .. }) = rx.try_recv() {
             times.push(t);
         }
+        let stats = Arc::try_unwrap(stats).ok().expect("the only owner");
         (stats.into_inner().unwrap(), times)
     }
 
@@ -243,5 +312,33 @@ mod tests {
         ]);
         assert_eq!((st.malformed, st.received), (3, 1));
         assert_eq!(times, vec![Time(1_000_000)]);
+    }
+
+    #[test]
+    fn every_link_of_a_topic_gets_each_sample_from_the_same_payload() {
+        let feeds: Vec<(LinkFeed, crossbeam_channel::Receiver<Msg>)> = ["a.out → b.in", "a.out → c.in"]
+            .iter()
+            .map(|link| {
+                let (tx, rx) = unbounded();
+                let stats = Arc::new(Mutex::new(LinkStats::new(link, "myoflow/g/a/out", "a")));
+                (LinkFeed { stats, tx }, rx)
+            })
+            .collect();
+        let (feeds, receivers): (Vec<LinkFeed>, Vec<_>) = feeds.into_iter().unzip();
+        for p in [payload(0, 0, 1.0), b"junk".to_vec(), payload(5, 1, 2.0)] {
+            on_payload(&p, F64_1, "myoflow/g/a/out", &feeds);
+        }
+        for (feed, rx) in feeds.iter().zip(&receivers) {
+            let st = feed.stats.lock().unwrap();
+            assert_eq!((st.received, st.malformed, st.gaps), (2, 1, 0), "{}", st.link);
+            let stamps: Vec<Time> = rx
+                .try_iter()
+                .map(|m| match m {
+                    Msg::Sample { t, .. } => t,
+                    _ => panic!("only samples were sent"),
+                })
+                .collect();
+            assert_eq!(stamps, vec![Time(0), Time(5_000_000)], "{}", st.link);
+        }
     }
 }
