@@ -6,29 +6,49 @@ use std::sync::OnceLock;
 
 use myoflow_engine::{load_str, ClockMode, Plan, RunOptions, Runtime};
 
-/// The scorer's `trial` rows: trial, target, speed, reach s, RMS ARMAX m, RMS corrected m, final ARMAX
-/// m, final corrected m, grasp delay s (−1: none), grasps during the reach, RMS corrected with the
-/// true line m.
-fn trials() -> &'static Vec<Vec<f64>> {
-    static TRIALS: OnceLock<Vec<Vec<f64>>> = OnceLock::new();
-    TRIALS.get_or_init(|| {
+/// The scorers' `trial` rows of one run of the graph: the human side's and the robot's.
+struct Run {
+    /// trial, target, speed, reach s, RMS ARMAX m, RMS corrected m, final ARMAX m, final corrected m,
+    /// grasp delay s (−1: none), grasps during the reach, RMS corrected with the true line m.
+    human: Vec<Vec<f64>>,
+    /// trial, target, speed, RMS tracking m, final tracking m, unreachable ticks, holding ticks,
+    /// clamped commands, refused commands.
+    robot: Vec<Vec<f64>>,
+}
+
+fn run() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    RUN.get_or_init(|| {
         let path = Path::new("graphs/emg_teleop.toml");
         let text = std::fs::read_to_string(path).expect("the graph exists");
-        // The same graph, without printing the table into the test output.
+        // The same graph, without printing the tables into the test output.
         let text = text.replace("print = true", "print = false");
         let registry = myoflow_components::builtin_registry();
         let graph = load_str(&text, path, &registry).unwrap_or_else(|e| panic!("{e}"));
         let plan = Plan::from_graph(&graph).unwrap();
         let mut rt =
             Runtime::build(&graph, &plan, &registry, None).unwrap_or_else(|e| panic!("{e}"));
-        let tap = rt.tap("scorer.trial").unwrap();
+        let (human, robot) = (
+            rt.tap("scorer.trial").unwrap(),
+            rt.tap("robot_scorer.trial").unwrap(),
+        );
         rt.run(RunOptions {
             clock: ClockMode::Sim,
             duration: None,
         })
         .unwrap();
-        tap.samples().into_iter().map(|(_, v)| v).collect()
+        let rows = |tap: myoflow_engine::transport::Tap| {
+            tap.samples().into_iter().map(|(_, v)| v).collect()
+        };
+        Run {
+            human: rows(human),
+            robot: rows(robot),
+        }
     })
+}
+
+fn trials() -> &'static Vec<Vec<f64>> {
+    &run().human
 }
 
 #[test]
@@ -117,6 +137,23 @@ fn the_motion_law_correction_halves_the_rms_hand_error() {
         1000.0 * corrected,
         1000.0 * armax
     );
+}
+
+/// The robot side: the PA-10 ends every hold on its target, refuses no command, and clamps only where
+/// the operator's hold at T2 and T5 asks its wrist (q_R6) to turn past ±165°.
+#[test]
+fn the_robot_ends_every_hold_on_its_target_and_clamps_only_at_its_wrist_limit() {
+    let robot = &run().robot;
+    assert_eq!(robot.len(), 15, "every trial scored on the robot");
+    for r in robot {
+        let (target, speed) = (r[1], r[2]);
+        assert!(r[4] < 0.005, "T{target} speed {speed}: {} m off at the end of the hold", r[4]);
+        assert_eq!(r[8], 0.0, "T{target} speed {speed}: refused commands");
+        assert_eq!(r[6], 0.0, "T{target} speed {speed}: the driver held");
+        if target != 2.0 && target != 5.0 {
+            assert_eq!((r[5], r[7]), (0.0, 0.0), "T{target} speed {speed}: clamped");
+        }
+    }
 }
 
 #[test]

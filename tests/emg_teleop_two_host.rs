@@ -1,7 +1,7 @@
 //! The EMG teleoperation experiment split over its two hosts (`graphs/emg_teleop_two_host.toml`:
 //! acquisition and estimation on one, inverse kinematics, PA-10 and gripper on the other) over zenoh on
-//! 127.0.0.1, in simulated time: it measures exactly what the one-process graph measures, and every
-//! command the acquisition host sends reaches the robot host.
+//! 127.0.0.1, in simulated time: it measures exactly what the one-process graph measures (both tables),
+//! and every command the acquisition host sends reaches the robot host.
 
 mod zenoh_support;
 
@@ -62,15 +62,19 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
     );
     assert!(robot.finish(timeout).success(), "{}", robot.stderr_text());
 
-    let table = |dir: &Path| std::fs::read_to_string(dir.join("table.md")).expect("the table");
-    let (one_table, split_table) = (table(&one), table(&split));
-    assert!(one_table.contains("| T5 | fast |"), "{one_table}");
-    assert_eq!(split_table, one_table);
+    // Both tables: the human side's (on the acquisition host) and the robot's (on the robot host).
+    for file in ["table.md", "robot.md"] {
+        let table = |dir: &Path| std::fs::read_to_string(dir.join(file)).expect(file);
+        let (one_table, split_table) = (table(&one), table(&split));
+        assert!(one_table.contains("| T5 | fast |"), "{one_table}");
+        assert_eq!(split_table, one_table, "{file}");
+    }
 
     // The robot host got every sample in order, none lost, none malformed; the acquisition host's
     // last 1 kHz sample comes after the 400 Hz robot's last tick, which need not wait for it.
     let summary = robot.stdout_text();
     for link in [
+        "subject.protocol → robot_scorer.protocol",
         "hand_corrected.hand → ik.hand",
         "human_joints.out → ik.human_joints",
         "grasp.grasp → gripper.command",

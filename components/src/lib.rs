@@ -40,6 +40,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<corrector::motion_law::MotionLawCorrector>()?;
     reg.register::<classifier::grasp::GraspDiscriminator>()?;
     reg.register::<sink::reach_scorer::ReachScorer>()?;
+    reg.register::<sink::robot_scorer::RobotScorer>()?;
     reg.register::<math::select::Select>()?;
     reg.register::<sink::reach_plots::ReachPlots>()?;
     reg.register::<math::concat::Concat>()?;

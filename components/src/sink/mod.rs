@@ -5,6 +5,8 @@ pub mod reach_figures;
 pub mod reach_plots;
 pub mod reach_scorer;
 pub mod reach_table;
+pub mod report;
+pub mod robot_scorer;
 
 #[cfg(test)]
 pub(crate) mod scratch;

@@ -1,13 +1,10 @@
 //! `sink.reach_scorer`: measures every reach of a teleoperation session and prints the experiment table.
 
-use std::io::Write;
-use std::path::PathBuf;
+use super::report::{Report, Rows, ScorerParams};
 
 use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
 };
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
 use super::reach_table::{format_table, TrialRow};
 
@@ -33,12 +30,9 @@ use super::reach_table::{format_table, TrialRow};
 /// allocated at build time for `max_trials`, beyond which further trials are not kept (and counted in
 /// the log at `stop`).
 pub struct ReachScorer {
-    rows: Vec<TrialRow>,
-    max_trials: usize,
-    dropped: usize,
+    rows: Rows<TrialRow>,
     current: Option<Accumulator>,
-    table_path: Option<PathBuf>,
-    print: bool,
+    report: Report,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -52,22 +46,7 @@ struct Accumulator {
     last_grasp: bool,
 }
 
-#[derive(Debug, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ReachScorerParams {
-    /// Where to write the table; none by default.
-    #[serde(default)]
-    pub table_path: Option<PathBuf>,
-    /// Also print the table on standard output at the end of the run.
-    #[serde(default)]
-    pub print: bool,
-    #[serde(default = "max_trials")]
-    pub max_trials: usize,
-}
-
-fn max_trials() -> usize {
-    64
-}
+pub type ReachScorerParams = ScorerParams;
 
 /// The optional input of the hand corrected with the true line.
 const TRUE_LINE_HAND: usize = 5;
@@ -79,7 +58,7 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
 impl ReachScorer {
     /// The trials measured so far.
     pub fn rows(&self) -> &[TrialRow] {
-        &self.rows
+        self.rows.as_slice()
     }
 
     fn finish_trial(&mut self) -> Option<TrialRow> {
@@ -92,11 +71,7 @@ impl ReachScorer {
         row.rms_armax_m = (acc.sum_armax / n).sqrt();
         row.rms_corrected_m = (acc.sum_corrected / n).sqrt();
         row.rms_true_line_m = acc.sum_true_line.map(|sum| (sum / n).sqrt());
-        if self.rows.len() < self.max_trials {
-            self.rows.push(row);
-        } else {
-            self.dropped += 1;
-        }
+        self.rows.push(row);
         Some(row)
     }
 }
@@ -132,12 +107,12 @@ impl ComponentKind for ReachScorer {
 
     fn build(p: ReachScorerParams, env: &BuildEnv) -> Result<Self, BuildError> {
         Ok(ReachScorer {
-            rows: Vec::with_capacity(p.max_trials),
-            max_trials: p.max_trials,
-            dropped: 0,
+            rows: Rows::with_capacity(p.max_trials),
             current: None,
-            table_path: p.table_path.map(|t| env.resolve(&t)),
-            print: p.print,
+            report: Report {
+                path: p.table_path.map(|t| env.resolve(&t)),
+                print: p.print,
+            },
         })
     }
 }
@@ -208,24 +183,8 @@ impl Component for ReachScorer {
 
     fn stop(&mut self) -> Result<(), ComponentError> {
         self.finish_trial();
-        if self.dropped > 0 {
-            tracing::warn!(
-                "{} trials beyond max_trials = {} were not kept",
-                self.dropped,
-                self.max_trials
-            );
-        }
-        let table = format_table(&self.rows);
-        if let Some(path) = &self.table_path {
-            if let Some(dir) = path.parent() {
-                std::fs::create_dir_all(dir)?;
-            }
-            std::fs::write(path, &table)?;
-        }
-        if self.print {
-            std::io::stdout().lock().write_all(table.as_bytes())?;
-        }
-        Ok(())
+        let table = format_table(self.rows.as_slice());
+        Ok(self.report.finish(&self.rows, &table)?)
     }
 }
 

@@ -40,7 +40,7 @@ impl TrialRow {
     }
 }
 
-fn speed_name(speed: u32, speeds: u32) -> String {
+pub(crate) fn speed_name(speed: u32, speeds: u32) -> String {
     match (speeds, speed) {
         (3, 1) => "slow".into(),
         (3, 2) => "medium".into(),

@@ -1,0 +1,235 @@
+//! `sink.robot_scorer`: how the simulated robot followed its commands, trial by trial — the robot half
+//! of the teleoperation experiment's report.
+
+use std::fmt::Write as _;
+use super::report::{Report, Rows, ScorerParams};
+
+use myoflow_engine::{
+    BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
+};
+
+use super::reach_table::speed_name;
+
+/// Scores the robot side of each trial from the protocol labels (trial, target, speed, phase — 1
+/// reach, 2 hold at the target, 3 return): over the reach and the hold, the RMS planar distance between
+/// the flange (`hand`, x and y of the driver's base frame) and the point the inverse kinematics aimed
+/// it at (`target`, X and Y of the same frame), and that distance at the end of the hold (the robot at
+/// rest where the operator held); the ticks the target was out of reach and the driver held instead
+/// of following; and the commands the driver clamped to its joint limits or refused as non-finite
+/// during the trial (the growth of its counters).
+///
+/// Ports: inputs `protocol` (f64 × 4), `target` (f64 × 3: X, Y, Q, m, m, rad), `hand` (f64 × 3: x, y,
+/// z, m), `reachable` and `holding` (bool × 1), `clamped` and `rejected` (f64 × 1, the driver's running
+/// counts); output `trial` (f64 × 9, on the tick a trial ends: trial, target, speed, RMS tracking m,
+/// final tracking m, unreachable ticks, holding ticks, clamped, rejected).
+///
+/// At `stop` it formats the table (Markdown) and writes it to `table_path` (relative to the graph's
+/// directory) and, with `print = true`, to standard output. Choices: as `sink.reach_scorer` (a trial
+/// ends when its label changes; at most `max_trials` are kept, allocated at build time); ticks before
+/// the first target and hand samples are not scored.
+pub struct RobotScorer {
+    rows: Rows<RobotRow>,
+    current: Option<Trial>,
+    report: Report,
+}
+
+/// What one trial measured on the robot. Distances in m.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotRow {
+    pub trial: u32,
+    pub target: u32,
+    pub speed: u32,
+    pub rms_tracking_m: f64,
+    pub final_tracking_m: f64,
+    pub unreachable_ticks: u64,
+    pub holding_ticks: u64,
+    pub clamped: f64,
+    pub rejected: f64,
+}
+
+impl RobotRow {
+    /// The values of the `trial` output, in its documented order.
+    pub fn to_output(&self) -> [f64; 9] {
+        [
+            self.trial as f64,
+            self.target as f64,
+            self.speed as f64,
+            self.rms_tracking_m,
+            self.final_tracking_m,
+            self.unreachable_ticks as f64,
+            self.holding_ticks as f64,
+            self.clamped,
+            self.rejected,
+        ]
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Trial {
+    row: RobotRow,
+    ticks: u64,
+    sum_sq: f64,
+    /// The driver's counters when the trial began.
+    clamped_at_start: f64,
+    rejected_at_start: f64,
+}
+
+pub type RobotScorerParams = ScorerParams;
+
+const PROTOCOL: usize = 0;
+const TARGET: usize = 1;
+const HAND: usize = 2;
+const REACHABLE: usize = 3;
+const HOLDING: usize = 4;
+const CLAMPED: usize = 5;
+const REJECTED: usize = 6;
+
+impl ComponentKind for RobotScorer {
+    type Params = RobotScorerParams;
+    const KIND: &'static str = "sink.robot_scorer";
+    const DOC: &'static str =
+        "Scores how the robot followed its commands in each trial (tracking, reach, holds, clamps) and prints the table.";
+
+    fn ports(_p: &RobotScorerParams) -> Result<Ports, BuildError> {
+        Ok(Ports::new()
+            .input("protocol", 4, "trial, target, speed, phase")
+            .input("target", 3, "(X, Y, Q) the inverse kinematics aimed at, m, m, rad")
+            .input("hand", 3, "the robot's flange (x, y, z) in the same frame, m")
+            .bool_input("reachable", 1, "the target was reachable")
+            .bool_input("holding", 1, "the driver held instead of following")
+            .input("clamped", 1, "the driver's count of clamped commands")
+            .input("rejected", 1, "the driver's count of refused commands")
+            .output("trial", 9, "one trial's scores (see the doc)"))
+    }
+
+    fn build(p: RobotScorerParams, env: &BuildEnv) -> Result<Self, BuildError> {
+        Ok(RobotScorer {
+            rows: Rows::with_capacity(p.max_trials),
+            current: None,
+            report: Report {
+                path: p.table_path.map(|t| env.resolve(&t)),
+                print: p.print,
+            },
+        })
+    }
+}
+
+impl RobotScorer {
+    /// The trials measured so far.
+    pub fn rows(&self) -> &[RobotRow] {
+        self.rows.as_slice()
+    }
+
+    fn finish_trial(&mut self) -> Option<RobotRow> {
+        let trial = self.current.take()?;
+        if trial.ticks == 0 {
+            return None;
+        }
+        let mut row = trial.row;
+        row.rms_tracking_m = (trial.sum_sq / trial.ticks as f64).sqrt();
+        self.rows.push(row);
+        Some(row)
+    }
+}
+
+impl Component for RobotScorer {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        if [PROTOCOL, TARGET, HAND].iter().any(|&i| ctx.input_stamp(i).is_none()) {
+            ctx.skip_output(0);
+            return Ok(());
+        }
+        let prot = ctx.input(PROTOCOL);
+        let (trial, phase) = (prot[0] as u32, prot[3] as u32);
+        let (clamped, rejected) = (ctx.input_scalar(CLAMPED), ctx.input_scalar(REJECTED));
+        let mut finished = None;
+        if self.current.is_some_and(|c| c.row.trial != trial) {
+            finished = self.finish_trial();
+        }
+        if trial > 0 && self.current.is_none() {
+            self.current = Some(Trial {
+                row: RobotRow {
+                    trial,
+                    target: prot[1] as u32,
+                    speed: prot[2] as u32,
+                    ..RobotRow::default()
+                },
+                clamped_at_start: clamped,
+                rejected_at_start: rejected,
+                ..Trial::default()
+            });
+        }
+        if let Some(t) = self.current.as_mut() {
+            if phase == 1 || phase == 2 {
+                let (target, hand) = (ctx.input(TARGET), ctx.input(HAND));
+                let d = ((hand[0] - target[0]).powi(2) + (hand[1] - target[1]).powi(2)).sqrt();
+                t.sum_sq += d * d;
+                t.ticks += 1;
+                t.row.final_tracking_m = d;
+                if !ctx.input_bool(REACHABLE, 0) {
+                    t.row.unreachable_ticks += 1;
+                }
+                if ctx.input_bool(HOLDING, 0) {
+                    t.row.holding_ticks += 1;
+                }
+            }
+            t.row.clamped = clamped - t.clamped_at_start;
+            t.row.rejected = rejected - t.rejected_at_start;
+        }
+        match finished {
+            Some(row) => ctx.set_output(0, &row.to_output()),
+            None => ctx.skip_output(0),
+        }
+        Ok(())
+    }
+
+    fn stop(&mut self) -> Result<(), ComponentError> {
+        self.finish_trial();
+        let table = format_table(self.rows.as_slice());
+        Ok(self.report.finish(&self.rows, &table)?)
+    }
+}
+
+/// The table as Markdown, rows ordered by target then speed, with a closing summary.
+pub fn format_table(rows: &[RobotRow]) -> String {
+    let mut sorted = rows.to_vec();
+    sorted.sort_by_key(|r| (r.target, r.speed, r.trial));
+    let speeds = rows.iter().map(|r| r.speed).max().unwrap_or(0);
+    let mut s = String::from(
+        "\nRobot: the PA-10's flange against the inverse kinematics' target during each reach and hold\n\n\
+         | target | speed | RMS tracking (mm) | at the end of the hold (mm) | unreachable ticks | holding ticks | clamped | refused |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &sorted {
+        let _ = writeln!(
+            s,
+            "| T{} | {} | {:.1} | {:.1} | {} | {} | {} | {} |",
+            r.target,
+            speed_name(r.speed, speeds),
+            1000.0 * r.rms_tracking_m,
+            1000.0 * r.final_tracking_m,
+            r.unreachable_ticks,
+            r.holding_ticks,
+            r.clamped,
+            r.rejected,
+        );
+    }
+    let n = rows.len().max(1) as f64;
+    let mean = rows.iter().map(|r| r.rms_tracking_m).sum::<f64>() / n;
+    let worst_final = rows.iter().map(|r| r.final_tracking_m).fold(0.0, f64::max);
+    let _ = writeln!(
+        s,
+        "\nMean RMS tracking over {} trials {:.1} mm; at most {:.1} mm off at the end of a hold; {} unreachable and {} holding ticks; {} commands clamped, {} refused.",
+        rows.len(),
+        1000.0 * mean,
+        1000.0 * worst_final,
+        rows.iter().map(|r| r.unreachable_ticks).sum::<u64>(),
+        rows.iter().map(|r| r.holding_ticks).sum::<u64>(),
+        rows.iter().map(|r| r.clamped).sum::<f64>(),
+        rows.iter().map(|r| r.rejected).sum::<f64>(),
+    );
+    s
+}
+
+#[cfg(test)]
+#[path = "robot_scorer_tests.rs"]
+mod tests;
