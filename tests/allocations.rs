@@ -1,5 +1,5 @@
 //! Hot loops allocate nothing: once a graph has run for a while, its ticks allocate nothing until it
-//! stops. The test binary counts the heap allocations of the whole process while a probe component,
+//! stops (a test without the harness: `harness = false` in the root `Cargo.toml`). The binary counts the heap allocations of the whole process while a probe component,
 //! the graph's first, says so: from its first step at or after `arm_after_s` until its `stop` — which
 //! comes before every other component's, so what sinks allocate to write their reports at the end is not
 //! counted, nor is what a run allocates to start.
@@ -7,7 +7,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Mutex;
 
 use myoflow_engine::{
     load_str, BuildEnv, BuildError, ClockMode, Component, ComponentError, ComponentKind, Plan,
@@ -42,8 +41,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The tests of this file count allocations of the whole process, so they take turns.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// Arms the counter at its first step at or after `arm_after_s`, disarms it when it stops.
 struct AllocationProbe {
@@ -87,7 +84,6 @@ impl Component for AllocationProbe {
 /// The allocations of the ticks of `graph` (a file of `graphs/`, with `edit` applied) after
 /// `arm_after_s`, run in simulated time for its own duration.
 fn allocations_after(graph: &str, edit: impl Fn(&str) -> String, arm_after_s: f64) -> u64 {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let path = Path::new("graphs").join(graph);
     let text = edit(&std::fs::read_to_string(&path).expect("the graph exists"));
     let first = text.find("[components.").expect("a component");
@@ -111,20 +107,18 @@ fn allocations_after(graph: &str, edit: impl Fn(&str) -> String, arm_after_s: f6
     ALLOCATIONS.load(Ordering::Relaxed)
 }
 
-/// The demo (60 s): 1 kHz, 400 Hz and 30 Hz components, every resampling policy, a thread group.
-#[test]
-fn the_demo_graph_allocates_nothing_per_tick() {
-    let n = allocations_after("demo.toml", |t| t.to_string(), 1.0);
-    assert_eq!(n, 0, "allocations in the demo's ticks after 1 s");
-}
-
-/// The EMG teleoperation experiment (77 s, 15 trials scored, figures drawn at the end), not printing.
-#[test]
-fn the_teleoperation_experiment_allocates_nothing_per_tick() {
-    let n = allocations_after(
+/// The checks, one after the other in a plain `main` (no test harness, whose threads allocate as they
+/// report): the demo (10 s: 1 kHz, 400 Hz and 30 Hz components, every resampling policy, a thread
+/// group), then the EMG teleoperation experiment (77 s, 15 trials scored, figures drawn at the end,
+/// not printing).
+fn main() {
+    let demo = allocations_after("demo.toml", |t| t.to_string(), 1.0);
+    assert_eq!(demo, 0, "allocations in the demo's ticks after 1 s");
+    let teleop = allocations_after(
         "emg_teleop.toml",
         |t| t.replace("print = true", "print = false"),
         1.0,
     );
-    assert_eq!(n, 0, "allocations in the experiment's ticks after 1 s");
+    assert_eq!(teleop, 0, "allocations in the experiment's ticks after 1 s");
+    println!("allocations: the demo's and the teleoperation experiment's ticks after 1 s allocate nothing");
 }

@@ -73,7 +73,10 @@ fn graph_draws_each_host_as_a_box_and_marks_the_links_between_them() {
         dot.contains("\"grasp\" -> \"gripper\" [label=\"grasp → command\\nhold (default)\\nzenoh\", style=bold]"),
         "{dot}"
     );
-    assert!(dot.contains("\"rectify\" -> \"envelope\" [label=\"out → in\\nhold (default)\"];"), "{dot}");
+    assert!(
+        dot.contains("\"rectify\" -> \"envelope\" [label=\"out → in\\nhold (default)\"];"),
+        "{dot}"
+    );
 }
 
 #[test]

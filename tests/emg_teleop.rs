@@ -99,10 +99,7 @@ fn mean(column: usize) -> f64 {
 #[test]
 fn with_the_true_line_the_correction_halves_the_rms_hand_error() {
     let (armax, true_line) = (mean(4), mean(10));
-    assert!(
-        trials().iter().all(|r| r[10] >= 0.0),
-        "every trial scored"
-    );
+    assert!(trials().iter().all(|r| r[10] >= 0.0), "every trial scored");
     assert!(
         true_line <= 0.5 * armax,
         "mean RMS with the true line {:.1} mm vs ARMAX alone {:.1} mm",
@@ -126,9 +123,9 @@ fn with_the_estimated_line_the_correction_lowers_the_rms_hand_error() {
 /// The issue's acceptance criterion. It does not hold: the line the motion law needs cannot be
 /// recovered from the tracker (eq. 17 is satisfied by every line through the start, see
 /// `corrector.motion_law`), and the line fitted to the ARMAX estimate's own points is about as wrong
-/// as the estimate (8 % lower error on seed 1, against 67 % with the true line).
+/// as the estimate (12 % lower error on seed 1, against 66 % with the true line).
 #[test]
-#[ignore = "the estimated-line correction lowers the RMS hand error by 8 %, not 50 % (issue 5, blocked)"]
+#[ignore = "the estimated-line correction lowers the RMS hand error by 12 %, not 50 % (issue 5, blocked)"]
 fn the_motion_law_correction_halves_the_rms_hand_error() {
     let (armax, corrected) = (mean(4), mean(5));
     assert!(
@@ -147,7 +144,11 @@ fn the_robot_ends_every_hold_on_its_target_and_clamps_only_at_its_wrist_limit() 
     assert_eq!(robot.len(), 15, "every trial scored on the robot");
     for r in robot {
         let (target, speed) = (r[1], r[2]);
-        assert!(r[4] < 0.005, "T{target} speed {speed}: {} m off at the end of the hold", r[4]);
+        assert!(
+            r[4] < 0.005,
+            "T{target} speed {speed}: {} m off at the end of the hold",
+            r[4]
+        );
         assert_eq!(r[8], 0.0, "T{target} speed {speed}: refused commands");
         assert_eq!(r[6], 0.0, "T{target} speed {speed}: the driver held");
         if target != 2.0 && target != 5.0 {

@@ -16,7 +16,11 @@ fn relocate(graph: &str, out: &Path, port: u16) -> std::path::PathBuf {
     let graphs = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
     let name = Path::new(graph).file_name().unwrap().to_owned();
     let text = std::fs::read_to_string(graphs.join(&name)).expect("the graph exists");
-    let stem = Path::new(&name).file_stem().unwrap().to_string_lossy().into_owned();
+    let stem = Path::new(&name)
+        .file_stem()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
     let text = text
         .replace(
             "model = \"models/",
@@ -43,9 +47,20 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
     );
 
     let mut p = Proc::spawn(&["run", &single]);
-    assert!(p.finish(Duration::from_secs(60)).success(), "{}", p.stderr_text());
+    assert!(
+        p.finish(Duration::from_secs(60)).success(),
+        "{}",
+        p.stderr_text()
+    );
 
-    let mut robot = Proc::spawn(&["run", &two_host, "--host", "robot", "--start-timeout", "30 s"]);
+    let mut robot = Proc::spawn(&[
+        "run",
+        &two_host,
+        "--host",
+        "robot",
+        "--start-timeout",
+        "30 s",
+    ]);
     let mut acquisition = Proc::spawn(&[
         "run",
         &two_host,

@@ -42,14 +42,16 @@ use crate::kinematics::P2;
 /// fixes the position along the line.
 ///
 /// The gain grows with the stretch the line was fitted on (`full_gain_after_m`, see the params): on
-/// the shipped graph (seed 1) a constant k = 0.5 raises the mean RMS error by 1 %, the growing one lowers
-/// it by 8 %.
+/// the shipped graph (seed 1) a constant k = 0.5 lowers the mean RMS error by 4 %, the growing one lowers
+/// it by 12 %.
 ///
 /// Eq. 20 linearises f1 about p̂, so one tick's correction is bounded by `max_correction_rad`; with
 /// the corrected elbow fed back into the ARMAX model, larger errors are removed over several ticks.
 ///
 /// **At rest and at the target** (q̇1 ≈ 0). The movement states come from the tracker: *still* is
-/// |q̇1| < `still_rate_rad_s` for `still_s`. Still with q1 within `rest_tolerance_rad` of the rest
+/// |q̇1| < `still_rate_rad_s` for `still_s`, and lasts until |q̇1| reaches `moving_rate_rad_s` (the
+/// tracker's rate is noisy: at rest on the shipped graph its RMS is 0.09 rad/s, so with one threshold
+/// of 0.15 rad/s the state was rest only 36 % of the rest phases). Still with q1 within `rest_tolerance_rad` of the rest
 /// posture's (the start point's inverse kinematics) is *rest*: the law's point is the start point itself
 /// (every line through it passes there), and the line is forgotten so that the next reach estimates its
 /// own. Still elsewhere (holding at a target) keeps the line and keeps refining it. Between leaving rest
@@ -73,6 +75,7 @@ pub struct MotionLawCorrector {
     gain: f64,
     rest_q1: f64,
     still_rate: f64,
+    moving_rate: f64,
     rest_tolerance: f64,
     still_ticks: u64,
     min_line_m: f64,
@@ -119,6 +122,10 @@ pub struct MotionLawParams {
     /// How long "not moving" must last to be still, s.
     #[serde(default = "still")]
     pub still_s: f64,
+    /// Once still, |q̇1| must reach this to be moving again, rad/s (at least `still_rate_rad_s`): the
+    /// hysteresis that keeps the tracker's rate noise from flickering the state at rest.
+    #[serde(default = "moving_rate")]
+    pub moving_rate_rad_s: f64,
     /// How close q1 must be to the rest posture's for "still" to be rest, rad.
     #[serde(default = "rest_tolerance")]
     pub rest_tolerance_rad: f64,
@@ -146,6 +153,9 @@ fn lag() -> f64 {
 }
 fn still_rate() -> f64 {
     0.1
+}
+fn moving_rate() -> f64 {
+    0.3
 }
 fn still() -> f64 {
     0.15
@@ -187,6 +197,12 @@ impl ComponentKind for MotionLawCorrector {
                 "and the other thresholds must be finite and not negative",
             ));
         }
+        if !(p.moving_rate_rad_s >= p.still_rate_rad_s) {
+            return Err(BuildError::param(
+                "moving_rate_rad_s",
+                "must be at least `still_rate_rad_s` (it ends a still state that rate began)",
+            ));
+        }
         p.arm
             .inverse(p.start_m)
             .map_err(|e| BuildError::param("start_m", e))?;
@@ -219,6 +235,7 @@ impl ComponentKind for MotionLawCorrector {
             gain: p.gain,
             rest_q1,
             still_rate: p.still_rate_rad_s,
+            moving_rate: p.moving_rate_rad_s,
             rest_tolerance: p.rest_tolerance_rad,
             still_ticks: (p.still_s * hz).round() as u64,
             min_line_m: p.min_line_m,
@@ -293,8 +310,14 @@ impl Component for MotionLawCorrector {
         );
         let q1_aligned = self.push_shoulder(q1);
 
-        if q1_rate.abs() < self.still_rate {
-            self.still_count += 1;
+        let was_still = self.still_count >= self.still_ticks;
+        let limit = if was_still {
+            self.moving_rate
+        } else {
+            self.still_rate
+        };
+        if q1_rate.abs() < limit {
+            self.still_count = self.still_count.saturating_add(1);
         } else {
             self.still_count = 0;
         }

@@ -13,6 +13,7 @@ fn params() -> MotionLawParams {
         armax_lag_s: 0.1,
         still_rate_rad_s: 0.1,
         still_s: 0.15,
+        moving_rate_rad_s: 0.1,
         rest_tolerance_rad: 0.05,
         min_line_m: 0.03,
         max_correction_rad: 0.5,
@@ -240,6 +241,39 @@ fn a_known_line_flagged_unknown_is_ignored() {
     let with_flag = |flag: f64| {
         run_with_line(params(), &samples, off, Some([1.0, flag])).output_channel("elbow", 0)
     };
-    assert_eq!(with_flag(0.0), run(params(), &samples, off).output_channel("elbow", 0));
+    assert_eq!(
+        with_flag(0.0),
+        run(params(), &samples, off).output_channel("elbow", 0)
+    );
     assert_ne!(with_flag(1.0), with_flag(0.0));
+}
+
+#[test]
+fn once_still_the_rate_must_reach_the_moving_threshold_to_leave() {
+    // At the rest posture with a rate that wanders between the two thresholds after settling: rest
+    // holds until the rate reaches `moving_rate_rad_s`.
+    let arm = ArmGeometry::default();
+    let [q1, q2] = arm.inverse(START).unwrap();
+    let mut samples = vec![[q1, 0.0, q2]; 600];
+    for (k, s) in samples.iter_mut().enumerate().skip(200) {
+        s[1] = if k < 500 {
+            0.12 + 0.1 * ((k % 7) as f64 / 7.0)
+        } else {
+            0.35
+        };
+    }
+    let mut p = params();
+    p.still_rate_rad_s = 0.1;
+    p.moving_rate_rad_s = 0.3;
+    let state = run(p, &samples, |_| q2).output_channel("state", 0);
+    assert!(state[150..500].iter().all(|&s| s == 0.0), "rest throughout");
+    assert_eq!(state[500], 1.0, "moving once the rate reaches 0.3 rad/s");
+}
+
+#[test]
+fn a_moving_threshold_below_the_still_one_is_refused() {
+    let mut p = params();
+    p.still_rate_rad_s = 0.2;
+    p.moving_rate_rad_s = 0.1;
+    assert!(Harness::new::<MotionLawCorrector>(p, Rate::hz(1000)).is_err());
 }

@@ -42,7 +42,9 @@ impl MovingWindowParams {
 
     /// One window of N samples per channel, made by `new(N)`.
     pub fn windows<W>(&self, new: impl Fn(usize) -> W) -> Vec<W> {
-        (0..self.channels).map(|_| new(self.window_samples)).collect()
+        (0..self.channels)
+            .map(|_| new(self.window_samples))
+            .collect()
     }
 }
 

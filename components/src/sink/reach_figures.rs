@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::kinematics::P2;
@@ -17,6 +18,8 @@ pub struct PathSample {
     pub truth: P2,
     pub armax: P2,
     pub corrected: P2,
+    /// Corrected with the true reach line, when the graph computes it.
+    pub true_line: Option<P2>,
 }
 
 /// The motion-law line at one tracker sample.
@@ -42,6 +45,52 @@ fn dist(a: P2, b: P2) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
+type Panel<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+/// A figure of one panel per speed, each drawn by `draw` from that speed's samples of `target`
+/// (speeds without samples are left blank).
+fn per_speed(
+    path: &Path,
+    height: u32,
+    target: u32,
+    samples: &[PathSample],
+    mut draw: impl FnMut(&Panel<'_>, u32, &[&PathSample]) -> DrawResult,
+) -> DrawResult {
+    let speeds = samples.iter().map(|s| s.speed).max().unwrap_or(1).max(1);
+    let root = SVGBackend::new(path, (420 * speeds, height)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, speeds as usize));
+    for (speed, panel) in (1..=speeds).zip(panels.iter()) {
+        let mine: Vec<&PathSample> = samples
+            .iter()
+            .filter(|s| s.target == target && s.speed == speed)
+            .collect();
+        if !mine.is_empty() {
+            draw(panel, speed, &mine)?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// A curve of a figure: its legend, its colour, and which point of a sample it draws.
+type Series = (&'static str, RGBColor, fn(&PathSample) -> Option<P2>);
+
+/// The estimates a figure draws: ARMAX alone, corrected, and corrected with the true line when the
+/// samples have it.
+fn estimates(mine: &[&PathSample]) -> Vec<Series> {
+    let mut e: Vec<Series> = vec![
+        ("ARMAX only", RED, |s| Some(s.armax)),
+        ("corrected", BLUE, |s| Some(s.corrected)),
+    ];
+    if mine.iter().any(|s| s.true_line.is_some()) {
+        e.push(("corrected, true line", RGBColor(0, 150, 70), |s| {
+            s.true_line
+        }));
+    }
+    e
+}
+
 /// Fig. 5: hand paths (x horizontal, y vertical, tracker frame) with the motion-law lines, per speed.
 pub fn draw_paths(
     path: &Path,
@@ -51,21 +100,11 @@ pub fn draw_paths(
     start: P2,
     line_length: f64,
 ) -> DrawResult {
-    let speeds = samples.iter().map(|s| s.speed).max().unwrap_or(1).max(1);
-    let root = SVGBackend::new(path, (420 * speeds, 440)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, speeds as usize));
-    for (speed, panel) in (1..=speeds).zip(panels.iter()) {
-        let mine: Vec<&PathSample> = samples
-            .iter()
-            .filter(|s| s.target == target && s.speed == speed)
-            .collect();
-        if mine.is_empty() {
-            continue;
-        }
+    per_speed(path, 440, target, samples, |panel, speed, mine| {
         let all = mine
             .iter()
-            .flat_map(|s| [s.truth, s.armax, s.corrected])
+            .flat_map(|s| [Some(s.truth), Some(s.armax), Some(s.corrected), s.true_line])
+            .flatten()
             .chain(std::iter::once(start));
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for p in all {
@@ -105,18 +144,13 @@ pub fn draw_paths(
                 grey.stroke_width(1),
             ))?;
         }
-        let series: [(&str, RGBColor, fn(&PathSample) -> P2); 3] = [
-            ("true", BLACK, |s| s.truth),
-            ("ARMAX only", RED, |s| s.armax),
-            ("corrected", BLUE, |s| s.corrected),
-        ];
+        let truth: Series = ("true", BLACK, |s| Some(s.truth));
+        let mut series = vec![truth];
+        series.extend(estimates(mine));
         for (name, colour, pick) in series {
             chart
                 .draw_series(LineSeries::new(
-                    mine.iter().map(|s| {
-                        let p = pick(s);
-                        (p[0], p[1])
-                    }),
+                    mine.iter().filter_map(|s| pick(s)).map(|p| (p[0], p[1])),
                     colour.stroke_width(2),
                 ))?
                 .label(name)
@@ -127,31 +161,26 @@ pub fn draw_paths(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()?;
-    }
-    root.present()?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Fig. 6: distance between the estimated and the true hand over the reach, per speed.
 pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResult {
-    let speeds = samples.iter().map(|s| s.speed).max().unwrap_or(1).max(1);
-    let root = SVGBackend::new(path, (420 * speeds, 320)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, speeds as usize));
-    for (speed, panel) in (1..=speeds).zip(panels.iter()) {
-        let mine: Vec<&PathSample> = samples
-            .iter()
-            .filter(|s| s.target == target && s.speed == speed)
-            .collect();
-        if mine.is_empty() {
-            continue;
-        }
+    per_speed(path, 320, target, samples, |panel, speed, mine| {
+        let series = estimates(mine);
         let t1 = mine.iter().map(|s| s.t).fold(0.0, f64::max).max(0.1);
         let e1 = mine
             .iter()
-            .map(|s| 1000.0 * dist(s.armax, s.truth).max(dist(s.corrected, s.truth)))
+            .flat_map(|s| {
+                series
+                    .iter()
+                    .filter_map(|(_, _, pick)| pick(s))
+                    .map(|p| dist(p, s.truth))
+            })
             .fold(0.0, f64::max)
-            .max(1.0);
+            .max(0.001)
+            * 1000.0;
         let mut chart = ChartBuilder::on(panel)
             .caption(
                 format!("T{target}, {}", speed_name(speed)),
@@ -167,14 +196,11 @@ pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResu
             .y_desc("distance error (mm)")
             .light_line_style(WHITE)
             .draw()?;
-        let series: [(&str, RGBColor, fn(&PathSample) -> P2); 2] = [
-            ("ARMAX only", RED, |s| s.armax),
-            ("corrected", BLUE, |s| s.corrected),
-        ];
         for (name, colour, pick) in series {
             chart
                 .draw_series(LineSeries::new(
-                    mine.iter().map(|s| (s.t, 1000.0 * dist(pick(s), s.truth))),
+                    mine.iter()
+                        .filter_map(|s| pick(s).map(|p| (s.t, 1000.0 * dist(p, s.truth)))),
                     colour.stroke_width(2),
                 ))?
                 .label(name)
@@ -185,8 +211,6 @@ pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResu
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()?;
-        let _ = mine.first().map(|s| s.trial);
-    }
-    root.present()?;
-    Ok(())
+        Ok(())
+    })
 }

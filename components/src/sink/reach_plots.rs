@@ -18,7 +18,9 @@ use crate::kinematics::P2;
 /// distance between estimate and true hand over the reach, with and without the correction, like Fig. 6.
 ///
 /// Ports: inputs `protocol` (f64 × 4), `true_hand`, `armax_hand`, `corrected_hand` (f64 × 2, m), `line`
-/// (f64 × 2: θ rad and 1 when the motion law trusts it, `corrector.motion_law`'s `line`). No outputs.
+/// (f64 × 2: θ rad and 1 when the motion law trusts it, `corrector.motion_law`'s `line`), optional
+/// `true_line_hand` (f64 × 2, m: the hand corrected with the true line, drawn as a third estimate).
+/// No outputs.
 ///
 /// Choices: paths are recorded every `every_s` (10 ms) and the line every `line_every_s` (1/30 s, the
 /// tracker's period), into buffers allocated at build time for `max_samples` and `max_lines` (further
@@ -36,6 +38,9 @@ pub struct ReachPlots {
     current_trial: u32,
     reach_start_s: f64,
 }
+
+/// The optional input of the hand corrected with the true line.
+const TRUE_LINE_HAND: usize = 5;
 
 #[derive(Debug, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -90,7 +95,12 @@ impl ComponentKind for ReachPlots {
             .input("true_hand", 2, "true hand point, m")
             .input("armax_hand", 2, "ARMAX-only hand point, m")
             .input("corrected_hand", 2, "corrected hand point, m")
-            .input("line", 2, "motion-law line θ, rad; trusted flag"))
+            .input("line", 2, "motion-law line θ, rad; trusted flag")
+            .optional_input(
+                "true_line_hand",
+                2,
+                "hand point corrected with the true reach line, m",
+            ))
     }
 
     fn build(p: ReachPlotsParams, env: &BuildEnv) -> Result<Self, BuildError> {
@@ -141,6 +151,9 @@ impl Component for ReachPlots {
                 truth: xy(ctx.input(1)),
                 armax: xy(ctx.input(2)),
                 corrected: xy(ctx.input(3)),
+                true_line: (ctx.is_connected(TRUE_LINE_HAND)
+                    && ctx.input_stamp(TRUE_LINE_HAND).is_some())
+                .then(|| xy(ctx.input(TRUE_LINE_HAND))),
             });
         }
         let line = ctx.input(4);
@@ -210,6 +223,7 @@ mod tests {
             h.feed("armax_hand", t, &[0.3 + 0.2 * s, 0.22]);
             h.feed("corrected_hand", t, &[0.3 + 0.2 * s, 0.21]);
             h.feed("line", t, &[0.05, 1.0]);
+            h.feed("true_line_hand", t, &[0.3 + 0.2 * s, 0.2]);
         }
         h.run_ticks(50).unwrap();
         h.finish().unwrap();
@@ -220,6 +234,10 @@ mod tests {
                 "{name}"
             );
             assert!(svg.contains("corrected"), "{name} has a legend");
+            assert!(
+                svg.contains("corrected, true line"),
+                "{name} draws the true-line estimate"
+            );
         }
         assert!(
             !dir.join("fig5_T1.svg").exists(),

@@ -190,7 +190,10 @@ mod tests {
         rows[1].rms_true_line_m = Some(0.005);
         assert!((mean_true_line(&rows).unwrap() - 0.0075).abs() < 1e-15);
         let table = format_table(&rows);
-        assert!(table.contains("| T1 | speed 1 | 1.00 | 40.0 | 30.0 | 25 % | 10.0 |"), "{table}");
+        assert!(
+            table.contains("| T1 | speed 1 | 1.00 | 40.0 | 30.0 | 25 % | 10.0 |"),
+            "{table}"
+        );
         assert!(
             table.contains("the correction gives 7.5 mm (75 % lower than ARMAX alone)"),
             "{table}"

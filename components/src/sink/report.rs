@@ -110,7 +110,9 @@ mod tests {
             path: Some(path.clone()),
             print: false,
         };
-        report.finish(&Rows::<u8>::with_capacity(1), "| a |\n").unwrap();
+        report
+            .finish(&Rows::<u8>::with_capacity(1), "| a |\n")
+            .unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "| a |\n");
         std::fs::remove_dir_all(&dir).unwrap();
     }

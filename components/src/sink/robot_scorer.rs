@@ -1,8 +1,8 @@
 //! `sink.robot_scorer`: how the simulated robot followed its commands, trial by trial — the robot half
 //! of the teleoperation experiment's report.
 
-use std::fmt::Write as _;
 use super::report::{Report, Rows, ScorerParams};
+use std::fmt::Write as _;
 
 use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
@@ -93,8 +93,16 @@ impl ComponentKind for RobotScorer {
     fn ports(_p: &RobotScorerParams) -> Result<Ports, BuildError> {
         Ok(Ports::new()
             .input("protocol", 4, "trial, target, speed, phase")
-            .input("target", 3, "(X, Y, Q) the inverse kinematics aimed at, m, m, rad")
-            .input("hand", 3, "the robot's flange (x, y, z) in the same frame, m")
+            .input(
+                "target",
+                3,
+                "(X, Y, Q) the inverse kinematics aimed at, m, m, rad",
+            )
+            .input(
+                "hand",
+                3,
+                "the robot's flange (x, y, z) in the same frame, m",
+            )
             .bool_input("reachable", 1, "the target was reachable")
             .bool_input("holding", 1, "the driver held instead of following")
             .input("clamped", 1, "the driver's count of clamped commands")
@@ -134,7 +142,10 @@ impl RobotScorer {
 
 impl Component for RobotScorer {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
-        if [PROTOCOL, TARGET, HAND].iter().any(|&i| ctx.input_stamp(i).is_none()) {
+        if [PROTOCOL, TARGET, HAND]
+            .iter()
+            .any(|&i| ctx.input_stamp(i).is_none())
+        {
             ctx.skip_output(0);
             return Ok(());
         }

@@ -67,6 +67,12 @@ fn the_table_has_a_row_per_trial_and_a_summary() {
     };
     let table = format_table(&[row(2, 1, 0.004), row(1, 1, 0.002)]);
     let lines: Vec<&str> = table.lines().filter(|l| l.starts_with("| T")).collect();
-    assert_eq!(lines, ["| T1 | speed 1 | 2.0 | 2.0 | 0 | 3 | 0 | 0 |", "| T2 | speed 1 | 4.0 | 2.0 | 0 | 3 | 0 | 0 |"]);
+    assert_eq!(
+        lines,
+        [
+            "| T1 | speed 1 | 2.0 | 2.0 | 0 | 3 | 0 | 0 |",
+            "| T2 | speed 1 | 4.0 | 2.0 | 0 | 3 | 0 | 0 |"
+        ]
+    );
     assert!(table.contains("Mean RMS tracking over 2 trials 3.0 mm; at most 2.0 mm off at the end of a hold; 0 unreachable and 6 holding ticks; 0 commands clamped, 0 refused."), "{table}");
 }

@@ -77,7 +77,9 @@ struct LinkFeed {
 
 /// Counts one decoded frame on one link and queues it there, unless it is a duplicate or older.
 fn account(frame: &wire::Frame<'_>, feed: &LinkFeed) {
-    let Ok(mut st) = feed.stats.lock() else { return };
+    let Ok(mut st) = feed.stats.lock() else {
+        return;
+    };
     let msg = match frame.kind {
         Kind::Sample => {
             match st.last_seq {
@@ -140,7 +142,10 @@ pub struct TopicSubscription {
 
 impl TopicSubscription {
     /// Subscribes to `topic`, with no link yet.
-    pub fn declare(session: &Session, topic: &Topic) -> Result<Arc<TopicSubscription>, NetworkError> {
+    pub fn declare(
+        session: &Session,
+        topic: &Topic,
+    ) -> Result<Arc<TopicSubscription>, NetworkError> {
         let feeds: Arc<Mutex<Vec<LinkFeed>>> = Arc::default();
         let (ty, key, callback_feeds) = (topic.ty, topic.key.clone(), feeds.clone());
         let subscriber = session
@@ -253,7 +258,11 @@ mod tests {
 
     /// Feeds payloads through the callback's logic and the inbound's queue into a link buffer.
     fn feed(payloads: &[Vec<u8>]) -> (LinkStats, Vec<Time>) {
-        let stats = Arc::new(Mutex::new(LinkStats::new("a.out → b.in", "myoflow/g/a/out", "a")));
+        let stats = Arc::new(Mutex::new(LinkStats::new(
+            "a.out → b.in",
+            "myoflow/g/a/out",
+            "a",
+        )));
         let (tx, rx) = unbounded();
         let feeds = [LinkFeed {
             stats: stats.clone(),
@@ -316,21 +325,27 @@ mod tests {
 
     #[test]
     fn every_link_of_a_topic_gets_each_sample_from_the_same_payload() {
-        let feeds: Vec<(LinkFeed, crossbeam_channel::Receiver<Msg>)> = ["a.out → b.in", "a.out → c.in"]
-            .iter()
-            .map(|link| {
-                let (tx, rx) = unbounded();
-                let stats = Arc::new(Mutex::new(LinkStats::new(link, "myoflow/g/a/out", "a")));
-                (LinkFeed { stats, tx }, rx)
-            })
-            .collect();
+        let feeds: Vec<(LinkFeed, crossbeam_channel::Receiver<Msg>)> =
+            ["a.out → b.in", "a.out → c.in"]
+                .iter()
+                .map(|link| {
+                    let (tx, rx) = unbounded();
+                    let stats = Arc::new(Mutex::new(LinkStats::new(link, "myoflow/g/a/out", "a")));
+                    (LinkFeed { stats, tx }, rx)
+                })
+                .collect();
         let (feeds, receivers): (Vec<LinkFeed>, Vec<_>) = feeds.into_iter().unzip();
         for p in [payload(0, 0, 1.0), b"junk".to_vec(), payload(5, 1, 2.0)] {
             on_payload(&p, F64_1, "myoflow/g/a/out", &feeds);
         }
         for (feed, rx) in feeds.iter().zip(&receivers) {
             let st = feed.stats.lock().unwrap();
-            assert_eq!((st.received, st.malformed, st.gaps), (2, 1, 0), "{}", st.link);
+            assert_eq!(
+                (st.received, st.malformed, st.gaps),
+                (2, 1, 0),
+                "{}",
+                st.link
+            );
             let stamps: Vec<Time> = rx
                 .try_iter()
                 .map(|m| match m {
