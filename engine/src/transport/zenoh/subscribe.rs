@@ -276,7 +276,7 @@ mod tests {
         while let Ok(Msg::Sample { t, .. }) = rx.try_recv() {
             times.push(t);
         }
-        let stats = Arc::try_unwrap(stats).ok().expect("the only owner");
+        let stats = Arc::into_inner(stats).expect("the only owner");
         (stats.into_inner().unwrap(), times)
     }
 
