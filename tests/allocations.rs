@@ -41,7 +41,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-
 /// Arms the counter at its first step at or after `arm_after_s`, disarms it when it stops.
 struct AllocationProbe {
     arm_after_s: f64,
