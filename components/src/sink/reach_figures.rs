@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -91,6 +92,53 @@ fn estimates(mine: &[&PathSample]) -> Vec<Series> {
     e
 }
 
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// One panel's axes: caption "T<target>, <speed>", the ranges and the axis names.
+fn panel_chart<'a, 'b>(
+    panel: &'a Panel<'b>,
+    target: u32,
+    speed: u32,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart<'a, 'b>, Box<dyn std::error::Error>> {
+    let mut chart = ChartBuilder::on(panel)
+        .caption(
+            format!("T{target}, {}", speed_name(speed)),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(32)
+        .y_label_area_size(46)
+        .build_cartesian_2d(x, y)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .light_line_style(WHITE)
+        .draw()?;
+    Ok(chart)
+}
+
+/// Draws each curve (legend, colour, points) and the legend box.
+fn draw_curves<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    curves: impl IntoIterator<Item = (&'static str, RGBColor, Vec<(f64, f64)>)>,
+) -> DrawResult {
+    for (name, colour, points) in curves {
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 /// Fig. 5: hand paths (x horizontal, y vertical, tracker frame) with the motion-law lines, per speed.
 pub fn draw_paths(
     path: &Path,
@@ -115,21 +163,7 @@ pub fn draw_paths(
         }
         let pad = 0.03;
         let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("T{target}, {}", speed_name(speed)),
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(32)
-            .y_label_area_size(46)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .light_line_style(WHITE)
-            .draw()?;
+        let mut chart = panel_chart(panel, target, speed, (x0..x1, y0..y1), ("x (m)", "y (m)"))?;
         let grey = RGBColor(190, 190, 190);
         for l in lines
             .iter()
@@ -145,22 +179,13 @@ pub fn draw_paths(
             ))?;
         }
         let truth: Series = ("true", BLACK, |s| Some(s.truth));
-        let mut series = vec![truth];
-        series.extend(estimates(mine));
-        for (name, colour, pick) in series {
-            chart
-                .draw_series(LineSeries::new(
-                    mine.iter().filter_map(|s| pick(s)).map(|p| (p[0], p[1])),
-                    colour.stroke_width(2),
-                ))?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        let curves = std::iter::once(truth)
+            .chain(estimates(mine))
+            .map(|(name, colour, pick)| {
+                let points = mine.iter().filter_map(|s| pick(s)).map(|p| (p[0], p[1]));
+                (name, colour, points.collect())
+            });
+        draw_curves(&mut chart, curves)?;
         Ok(())
     })
 }
@@ -181,36 +206,20 @@ pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResu
             .fold(0.0, f64::max)
             .max(0.001)
             * 1000.0;
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("T{target}, {}", speed_name(speed)),
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(32)
-            .y_label_area_size(46)
-            .build_cartesian_2d(0.0..t1, 0.0..1.1 * e1)?;
-        chart
-            .configure_mesh()
-            .x_desc("time in the reach (s)")
-            .y_desc("distance error (mm)")
-            .light_line_style(WHITE)
-            .draw()?;
-        for (name, colour, pick) in series {
-            chart
-                .draw_series(LineSeries::new(
-                    mine.iter()
-                        .filter_map(|s| pick(s).map(|p| (s.t, 1000.0 * dist(p, s.truth)))),
-                    colour.stroke_width(2),
-                ))?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        let mut chart = panel_chart(
+            panel,
+            target,
+            speed,
+            (0.0..t1, 0.0..1.1 * e1),
+            ("time in the reach (s)", "distance error (mm)"),
+        )?;
+        let curves = series.into_iter().map(|(name, colour, pick)| {
+            let points = mine
+                .iter()
+                .filter_map(|s| pick(s).map(|p| (s.t, 1000.0 * dist(p, s.truth))));
+            (name, colour, points.collect())
+        });
+        draw_curves(&mut chart, curves)?;
         Ok(())
     })
 }
