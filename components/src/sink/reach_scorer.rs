@@ -1,6 +1,6 @@
 //! `sink.reach_scorer`: measures every reach of a teleoperation session and prints the experiment table.
 
-use super::report::{Report, Rows, ScorerParams};
+use super::report::{next_trial, Labels, Report, Rows, ScorerParams};
 
 use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, Ports, StepContext,
@@ -61,8 +61,8 @@ impl ReachScorer {
         self.rows.as_slice()
     }
 
-    fn finish_trial(&mut self) -> Option<TrialRow> {
-        let acc = self.current.take()?;
+    /// Scores a finished trial and keeps its row; `None` for a trial without a reach.
+    fn finish_trial(&mut self, acc: Accumulator) -> Option<TrialRow> {
         let mut row = acc.row;
         if acc.reach_ticks == 0 {
             return None;
@@ -125,23 +125,23 @@ impl Component for ReachScorer {
         }
         let now = ctx.now().as_secs_f64();
         let dt = ctx.dt();
-        let prot = ctx.input(0);
-        let (trial, phase) = (prot[0] as u32, prot[3] as u32);
-        let mut finished = None;
-        if self.current.is_some_and(|c| c.row.trial != trial) {
-            finished = self.finish_trial();
-        }
-        if trial > 0 && self.current.is_none() {
-            self.current = Some(Accumulator {
+        let labels = Labels::of(ctx.input(0));
+        let phase = labels.phase;
+        let ended = next_trial(
+            &mut self.current,
+            |a| a.row.trial,
+            labels,
+            |l| Accumulator {
                 row: TrialRow {
-                    trial,
-                    target: prot[1] as u32,
-                    speed: prot[2] as u32,
+                    trial: l.trial,
+                    target: l.target,
+                    speed: l.speed,
                     ..TrialRow::default()
                 },
                 ..Accumulator::default()
-            });
-        }
+            },
+        );
+        let finished = ended.and_then(|acc| self.finish_trial(acc));
         let grasp = ctx.input_bool(4, 0);
         if let Some(acc) = self.current.as_mut() {
             let truth = ctx.input(1);
@@ -182,7 +182,9 @@ impl Component for ReachScorer {
     }
 
     fn stop(&mut self) -> Result<(), ComponentError> {
-        self.finish_trial();
+        if let Some(acc) = self.current.take() {
+            self.finish_trial(acc);
+        }
         let table = format_table(self.rows.as_slice());
         Ok(self.report.finish(&self.rows, &table)?)
     }

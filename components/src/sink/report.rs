@@ -26,6 +26,47 @@ fn max_trials() -> usize {
     64
 }
 
+/// A tick's protocol labels (the `protocol` output of `source.simulated_arm_subject`, or a recording's
+/// log): trial (from 1; 0 outside trials), target, speed, phase (1 reach, 2 hold, 3 return).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Labels {
+    pub trial: u32,
+    pub target: u32,
+    pub speed: u32,
+    pub phase: u32,
+}
+
+impl Labels {
+    pub fn of(protocol: &[f64]) -> Labels {
+        Labels {
+            trial: protocol[0] as u32,
+            target: protocol[1] as u32,
+            speed: protocol[2] as u32,
+            phase: protocol[3] as u32,
+        }
+    }
+}
+
+/// Follows the trials of a session through `current`, the running trial's accumulator: when the trial
+/// label changes, takes the finished trial's accumulator out and returns it; when a trial is on and
+/// none runs, starts one with `start(labels)`.
+pub fn next_trial<A>(
+    current: &mut Option<A>,
+    trial_of: impl Fn(&A) -> u32,
+    labels: Labels,
+    start: impl FnOnce(Labels) -> A,
+) -> Option<A> {
+    let finished = current
+        .as_ref()
+        .is_some_and(|a| trial_of(a) != labels.trial)
+        .then(|| current.take())
+        .flatten();
+    if labels.trial > 0 && current.is_none() {
+        *current = Some(start(labels));
+    }
+    finished
+}
+
 /// Up to `max` rows, allocated at build time; rows beyond are counted, not kept.
 #[derive(Debug)]
 pub struct Rows<R> {
@@ -92,6 +133,19 @@ impl Report {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_trial_ends_when_its_label_changes_and_the_next_starts_at_once() {
+        let labels = |trial| Labels::of(&[trial as f64, 2.0, 1.0, 1.0]);
+        let mut current: Option<u32> = None;
+        let mut next = |trial| next_trial(&mut current, |a| *a, labels(trial), |l| l.trial);
+        assert_eq!(next(0), None, "outside trials nothing starts");
+        assert_eq!(next(1), None, "trial 1 starts");
+        assert_eq!(next(1), None);
+        assert_eq!(next(2), Some(1), "trial 1 ends as trial 2 starts");
+        assert_eq!(next(0), Some(2));
+        assert_eq!(current, None);
+    }
 
     #[test]
     fn rows_beyond_the_capacity_are_counted_not_kept() {

@@ -1,7 +1,7 @@
 //! `sink.robot_scorer`: how the simulated robot followed its commands, trial by trial — the robot half
 //! of the teleoperation experiment's report.
 
-use super::report::{Report, Rows, ScorerParams};
+use super::report::{next_trial, Labels, Report, Rows, ScorerParams};
 use std::fmt::Write as _;
 
 use myoflow_engine::{
@@ -128,8 +128,8 @@ impl RobotScorer {
         self.rows.as_slice()
     }
 
-    fn finish_trial(&mut self) -> Option<RobotRow> {
-        let trial = self.current.take()?;
+    /// Scores a finished trial and keeps its row; `None` for a trial with nothing scored.
+    fn finish_trial(&mut self, trial: Trial) -> Option<RobotRow> {
         if trial.ticks == 0 {
             return None;
         }
@@ -149,26 +149,26 @@ impl Component for RobotScorer {
             ctx.skip_output(0);
             return Ok(());
         }
-        let prot = ctx.input(PROTOCOL);
-        let (trial, phase) = (prot[0] as u32, prot[3] as u32);
+        let labels = Labels::of(ctx.input(PROTOCOL));
+        let phase = labels.phase;
         let (clamped, rejected) = (ctx.input_scalar(CLAMPED), ctx.input_scalar(REJECTED));
-        let mut finished = None;
-        if self.current.is_some_and(|c| c.row.trial != trial) {
-            finished = self.finish_trial();
-        }
-        if trial > 0 && self.current.is_none() {
-            self.current = Some(Trial {
+        let ended = next_trial(
+            &mut self.current,
+            |t| t.row.trial,
+            labels,
+            |l| Trial {
                 row: RobotRow {
-                    trial,
-                    target: prot[1] as u32,
-                    speed: prot[2] as u32,
+                    trial: l.trial,
+                    target: l.target,
+                    speed: l.speed,
                     ..RobotRow::default()
                 },
                 clamped_at_start: clamped,
                 rejected_at_start: rejected,
                 ..Trial::default()
-            });
-        }
+            },
+        );
+        let finished = ended.and_then(|t| self.finish_trial(t));
         if let Some(t) = self.current.as_mut() {
             if phase == 1 || phase == 2 {
                 let (target, hand) = (ctx.input(TARGET), ctx.input(HAND));
@@ -194,7 +194,9 @@ impl Component for RobotScorer {
     }
 
     fn stop(&mut self) -> Result<(), ComponentError> {
-        self.finish_trial();
+        if let Some(t) = self.current.take() {
+            self.finish_trial(t);
+        }
         let table = format_table(self.rows.as_slice());
         Ok(self.report.finish(&self.rows, &table)?)
     }
