@@ -38,8 +38,8 @@ use crate::kinematics::P2;
 /// law's estimate is where the forearm's circle about the elbow at the *current* q1 crosses it (eq. 12:
 /// q2 = f1(q1, a)), taking of the two crossings the one nearer the ARMAX estimate (tracking the
 /// previous corrected angle instead follows a wrong crossing once it has been taken: 28.1 mm against
-/// 26.1 mm mean RMS on the shipped graph with the first elbow model) — the shoulder angle, which the tracker measures well, then
-/// fixes the position along the line.
+/// 26.1 mm mean RMS on the shipped graph with the first elbow model) — the shoulder angle, which the
+/// tracker measures well, then fixes the position along the line.
 ///
 /// The gain grows with the stretch the line was fitted on (`full_gain_after_m`, see the params): on
 /// the shipped graph (seed 1) a constant k = 0.5 lowers the mean RMS error by 4 %, the growing one lowers
@@ -51,10 +51,10 @@ use crate::kinematics::P2;
 /// **At rest and at the target** (q̇1 ≈ 0). The movement states come from the tracker: *still* is
 /// |q̇1| < `still_rate_rad_s` for `still_s`, and lasts until |q̇1| reaches `moving_rate_rad_s` (the
 /// tracker's rate is noisy: at rest on the shipped graph its RMS is 0.09 rad/s, so with one threshold
-/// of 0.15 rad/s the state was rest only 36 % of the rest phases). Still with q1 within `rest_tolerance_rad` of the rest
-/// posture's (the start point's inverse kinematics) is *rest*: the law's point is the start point itself
-/// (every line through it passes there), and the line is forgotten so that the next reach estimates its
-/// own. Still elsewhere (holding at a target) keeps the line and keeps refining it. Between leaving rest
+/// of 0.15 rad/s the state was rest only 36 % of the rest phases). Still with q1 within
+/// `rest_tolerance_rad` of the rest posture's (the start point's inverse kinematics) is *rest*: the
+/// law's point is the start point itself (every line through it passes there), and the line is
+/// forgotten so that the next reach estimates its own. Still elsewhere (holding at a target) keeps the line and keeps refining it. Between leaving rest
 /// and trusting the line the ARMAX estimate passes uncorrected. The return to rest runs on the same line.
 ///
 /// **A known line.** When the optional input `known_line` is connected and its flag is 1, its θ is
@@ -65,8 +65,8 @@ use crate::kinematics::P2;
 /// the method on that subject.
 ///
 /// Ports: inputs `shoulder` (q1, rad), `shoulder_rate` (q̇1, rad/s), `elbow` (q̂2 from the ARMAX
-/// model, rad), `known_line` (optional, f64 × 2: θ rad, 1 when known); outputs `elbow` (corrected q2, rad), `law_hand` (p′, m, published while the law has a
-/// point), `line` (θ rad, 1 when trusted else 0), `state` (0 rest, 1 moving, 2 still away from rest).
+/// model, rad), `known_line` (optional, f64 × 2: θ rad, 1 when known); outputs `elbow` (corrected
+/// q2, rad), `law_hand` (p′, m, published while the law has a point), `line` (θ rad, 1 when trusted else 0), `state` (0 rest, 1 moving, 2 still away from rest).
 /// Feed `elbow` back into the ARMAX model's autoregression (`feedback = true`) for the paper's
 /// corrected loop.
 pub struct MotionLawCorrector {
@@ -275,20 +275,21 @@ impl MotionLawCorrector {
         if self.state == MovementState::Rest {
             return (Some(self.start), None);
         }
-        if let Some(theta_rad) = known {
-            let line = Line {
+        let line = match known {
+            Some(theta_rad) => Line {
                 p0: self.start,
                 theta_rad,
-            };
-            let point = f1(&self.arm, &line, q1, q2_armax).map(|(q2, _)| self.arm.wrist(q1, q2));
-            return (point, Some(line));
-        }
-        self.estimate.add(self.start, aligned);
-        if self.estimate.reach_m() < self.min_line_m {
-            return (None, None);
-        }
-        let Some(line) = self.estimate.line(self.start, aligned) else {
-            return (None, None);
+            },
+            None => {
+                self.estimate.add(self.start, aligned);
+                if self.estimate.reach_m() < self.min_line_m {
+                    return (None, None);
+                }
+                let Some(line) = self.estimate.line(self.start, aligned) else {
+                    return (None, None);
+                };
+                line
+            }
         };
         let point = f1(&self.arm, &line, q1, q2_armax).map(|(q2, _)| self.arm.wrist(q1, q2));
         (point, Some(line))
