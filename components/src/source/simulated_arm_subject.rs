@@ -287,11 +287,11 @@ impl Component for SimulatedArmSubject {
                 seg.phase as u8 as f64,
             ],
         );
-        let line = match self
-            .protocol_params
-            .targets
-            .get(seg.target.wrapping_sub(1) as usize)
-        {
+        let target = seg
+            .target
+            .checked_sub(1)
+            .and_then(|i| self.protocol_params.targets.get(i as usize));
+        let line = match target {
             Some(target) if seg.trial > 0 => {
                 let (from, to) = (self.protocol_params.rest_m, target.position_m);
                 [(to[1] - from[1]).atan2(to[0] - from[0]), 1.0]
