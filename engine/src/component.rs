@@ -173,6 +173,13 @@ impl<'a> StepContext<'a> {
     pub fn input(&self, i: usize) -> &[f64] {
         &self.inputs[i].values
     }
+    /// The current value of input `i` once it has a sample; `None` before the first sample and for an
+    /// unconnected optional input (the usual way to read an optional input).
+    pub fn input_if_any(&self, i: usize) -> Option<&[f64]> {
+        self.inputs[i]
+            .stamp
+            .map(|_| self.inputs[i].values.as_slice())
+    }
     /// Channel 0 of input `i`.
     pub fn input_scalar(&self, i: usize) -> f64 {
         self.inputs[i].values[0]

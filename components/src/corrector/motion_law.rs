@@ -335,10 +335,9 @@ impl Component for MotionLawCorrector {
             MovementState::Moving
         };
 
-        let known = (ctx.is_connected(KNOWN_LINE)
-            && ctx.input_stamp(KNOWN_LINE).is_some()
-            && ctx.input(KNOWN_LINE)[1] > 0.5)
-            .then(|| ctx.input(KNOWN_LINE)[0]);
+        let known = ctx
+            .input_if_any(KNOWN_LINE)
+            .and_then(|line| (line[1] > 0.5).then_some(line[0]));
         let aligned = self.arm.wrist(q1_aligned, q2_armax - self.offset);
         let (law, line) = self.law_point(q1, aligned, q2_armax, known);
         let p_hat = self.arm.wrist(q1, q2_armax);

@@ -185,10 +185,10 @@ impl Component for ArmaxEstimator {
         if !self.started {
             self.start_at_rest();
         }
-        if ctx.is_connected(CORRECTED) && ctx.input_stamp(CORRECTED).is_some() {
-            if let Some(newest) = self.past_outputs.first_mut() {
-                *newest = ctx.input_scalar(CORRECTED) - self.output_offset;
-            }
+        if let (Some(corrected), Some(newest)) =
+            (ctx.input_if_any(CORRECTED), self.past_outputs.first_mut())
+        {
+            *newest = corrected[0] - self.output_offset;
         }
         let mut y = -dot(&self.a, &self.past_outputs);
         for (b, past) in self.b.iter().zip(&self.past_inputs) {

@@ -19,7 +19,7 @@ use crate::kinematics::{wrap_angle, P2};
 /// 1. eq. 23, with a scale and an offset the paper does not have (defaults 1 and 0, i.e. eq. 23 as
 ///    printed): (X, Y) = `scale` · (x − x_ac, −(y − y_ac)) + `offset_m`;
 /// 2. eq. 24: Q = −(q1 + q2 + q3) + `orientation_offset_rad` (wrapped into (−π, π]); with `human_joints`
-///    unconnected, Q = `orientation_offset_rad`;
+///    unconnected or before its first sample, Q = `orientation_offset_rad`;
 /// 3. eqs. 25–26 ([`planar_inverse`]): q_R4 on the positive root (the elbow bends as the human's does) and
 ///    q_R1 on the paper's negative root (for wrist points with Y′ ≥ 0; see [`planar_inverse`] for the
 ///    mirrored side), q_R6 = −q_R1 − q_R4 + Q;
@@ -197,9 +197,7 @@ impl Component for Pa10PlanarIk {
             return Ok(());
         }
         let hand = [ctx.input(0)[0], ctx.input(0)[1]];
-        let human = ctx
-            .is_connected(1)
-            .then(|| [ctx.input(1)[0], ctx.input(1)[1], ctx.input(1)[2]]);
+        let human = ctx.input_if_any(1).map(|q| [q[0], q[1], q[2]]);
         let target = self.robot_target(hand, human);
         let (joints, reachable) = self.solve(target);
         let valid = target.iter().chain(joints.iter()).all(|v| v.is_finite());

@@ -151,9 +151,7 @@ impl Component for ReachPlots {
                 truth: xy(ctx.input(1)),
                 armax: xy(ctx.input(2)),
                 corrected: xy(ctx.input(3)),
-                true_line: (ctx.is_connected(TRUE_LINE_HAND)
-                    && ctx.input_stamp(TRUE_LINE_HAND).is_some())
-                .then(|| xy(ctx.input(TRUE_LINE_HAND))),
+                true_line: ctx.input_if_any(TRUE_LINE_HAND).map(xy),
             });
         }
         let line = ctx.input(4);

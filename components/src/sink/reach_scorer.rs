@@ -152,9 +152,8 @@ impl Component for ReachScorer {
                     let (a, c) = (distance(ctx.input(2), truth), distance(ctx.input(3), truth));
                     acc.sum_armax += a * a;
                     acc.sum_corrected += c * c;
-                    if ctx.is_connected(TRUE_LINE_HAND) && ctx.input_stamp(TRUE_LINE_HAND).is_some()
-                    {
-                        let l = distance(ctx.input(TRUE_LINE_HAND), truth);
+                    if let Some(hand) = ctx.input_if_any(TRUE_LINE_HAND) {
+                        let l = distance(hand, truth);
                         *acc.sum_true_line.get_or_insert(0.0) += l * l;
                     }
                     acc.reach_ticks += 1;
