@@ -128,39 +128,23 @@ impl ZenohHost {
             key: key.into(),
             message: e.to_string(),
         };
-        let mut watchers = Vec::new();
-        let key = format!("myoflow/{g}/@host/*");
-        let s = shared.clone();
-        watchers.push(
+        let watch = |chunk: &str, on_token: fn(&Shared, &str, SampleKind)| {
+            let key = format!("myoflow/{g}/{chunk}/*");
+            let s = shared.clone();
             session
                 .liveliness()
                 .declare_subscriber(&key)
                 .history(true)
                 .callback(move |sample| {
-                    s.on_host_token(last_chunk(sample.key_expr().as_str()), sample.kind())
+                    on_token(&s, last_chunk(sample.key_expr().as_str()), sample.kind())
                 })
                 .wait()
-                .map_err(|e| declare_err(&key, e))?,
-        );
-        let key = format!("myoflow/{g}/@done/*");
-        let s = shared.clone();
-        watchers.push(
-            session
-                .liveliness()
-                .declare_subscriber(&key)
-                .history(true)
-                .callback(move |sample| {
-                    if sample.kind() == SampleKind::Put {
-                        if let Ok(mut peers) = s.peers.lock() {
-                            if let Some(p) = peers.get_mut(last_chunk(sample.key_expr().as_str())) {
-                                p.done = true;
-                            }
-                        }
-                    }
-                })
-                .wait()
-                .map_err(|e| declare_err(&key, e))?,
-        );
+                .map_err(|e| declare_err(&key, e))
+        };
+        let watchers = vec![
+            watch("@host", Shared::on_host_token)?,
+            watch("@done", Shared::on_done_token)?,
+        ];
         let mut queryables = Vec::new();
         let key = format!("myoflow/{g}/@start");
         let (s, k) = (shared.clone(), key.clone());

@@ -82,6 +82,22 @@ impl Shared {
         }
     }
 
+    /// A host's `@done` token appeared: it finished its run normally.
+    pub fn on_done_token(&self, host: &str, kind: SampleKind) {
+        if kind != SampleKind::Put {
+            return;
+        }
+        if let Some(peer) = self
+            .peers
+            .lock()
+            .ok()
+            .as_mut()
+            .and_then(|p| p.get_mut(host))
+        {
+            peer.done = true;
+        }
+    }
+
     fn record(&self, event: String) {
         if let Ok(mut ev) = self.events.lock() {
             ev.push(event);
