@@ -47,11 +47,7 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
     );
 
     let mut p = Proc::spawn(&["run", &single]);
-    assert!(
-        p.finish(Duration::from_secs(60)).success(),
-        "{}",
-        p.stderr_text()
-    );
+    p.finish_ok(Duration::from_secs(60));
 
     let mut robot = Proc::spawn(&[
         "run",
@@ -70,12 +66,8 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
         "30 s",
     ]);
     let timeout = Duration::from_secs(120);
-    assert!(
-        acquisition.finish(timeout).success(),
-        "{}",
-        acquisition.stderr_text()
-    );
-    assert!(robot.finish(timeout).success(), "{}", robot.stderr_text());
+    acquisition.finish_ok(timeout);
+    robot.finish_ok(timeout);
 
     // Both tables: the human side's (on the acquisition host) and the robot's (on the robot host).
     for file in ["table.md", "robot.md"] {

@@ -46,16 +46,8 @@ fn a_killed_host_is_noticed_within_a_lease_and_rejoins_when_restarted() {
     assert!(b
         .wait_stderr("host `a` is back", Duration::from_secs(10))
         .is_some());
-    assert!(
-        a2.finish(Duration::from_secs(30)).success(),
-        "{}",
-        a2.stderr_text()
-    );
-    assert!(
-        b.finish(Duration::from_secs(30)).success(),
-        "{}",
-        b.stderr_text()
-    );
+    a2.finish_ok(Duration::from_secs(30));
+    b.finish_ok(Duration::from_secs(30));
 
     let summary = b.stdout_text();
     let row = link_row(&summary, LINK_X);
@@ -147,8 +139,8 @@ fn payloads_that_do_not_decode_are_rejected_and_never_read() {
     assert!(b
         .stderr_text()
         .contains(&format!("rejected a payload on `{SRC_KEY}`")));
-    assert!(b.finish(Duration::from_secs(30)).success());
-    assert!(a.finish(Duration::from_secs(30)).success());
+    b.finish_ok(Duration::from_secs(30));
+    a.finish_ok(Duration::from_secs(30));
 
     let summary = b.stdout_text();
     let row = link_row(&summary, LINK_X);

@@ -20,26 +20,14 @@ fn a_split_simulated_run_equals_the_one_process_run_bit_for_bit() {
     let graph_arg = graph.path.to_string_lossy().into_owned();
 
     let mut single = Proc::spawn(&["run", &graph_arg]);
-    assert!(
-        single.finish(Duration::from_secs(30)).success(),
-        "{}",
-        single.stderr_text()
-    );
+    single.finish_ok(Duration::from_secs(30));
     let one_process = read_csv(&graph.csv);
     std::fs::remove_file(&graph.csv).expect("remove the one-process file");
 
     let mut a = graph.run_host("a", "sim");
     let mut b = graph.run_host("b", "sim");
-    assert!(
-        b.finish(Duration::from_secs(30)).success(),
-        "{}",
-        b.stderr_text()
-    );
-    assert!(
-        a.finish(Duration::from_secs(30)).success(),
-        "{}",
-        a.stderr_text()
-    );
+    b.finish_ok(Duration::from_secs(30));
+    a.finish_ok(Duration::from_secs(30));
     let split = read_csv(&graph.csv);
 
     // 2 s at 200 Hz: one row per tick from t = 0, x the ramp at that very tick, y twice it.
@@ -92,11 +80,7 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
     ]);
     let mut topics = Proc::spawn(&["topics", "-e", &ea, "-e", &eb, "--wait", "3 s"]);
 
-    assert!(
-        topics.finish(Duration::from_secs(15)).success(),
-        "{}",
-        topics.stderr_text()
-    );
+    topics.finish_ok(Duration::from_secs(15));
     let listed = topics.stdout_text();
     let row = |key: &str| {
         listed
@@ -111,11 +95,7 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
         vec!["myoflow/split_ramp/gain/out", "f64[1]", "200", "Hz", "b"]
     );
 
-    assert!(
-        echo.finish(Duration::from_secs(15)).success(),
-        "{}",
-        echo.stderr_text()
-    );
+    echo.finish_ok(Duration::from_secs(15));
     let echoed: Vec<(u64, u64, f64)> = echo
         .stdout_text()
         .lines()
@@ -140,16 +120,8 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
         assert_eq!(v, ramp(t));
     }
 
-    assert!(
-        b.finish(Duration::from_secs(30)).success(),
-        "{}",
-        b.stderr_text()
-    );
-    assert!(
-        a.finish(Duration::from_secs(30)).success(),
-        "{}",
-        a.stderr_text()
-    );
+    b.finish_ok(Duration::from_secs(30));
+    a.finish_ok(Duration::from_secs(30));
     // Every sample crossed: as many received as sent, numbered from 0 without a gap, none dropped.
     let published = sent(&a.stdout_text(), SRC_KEY);
     assert_eq!(published, 600);

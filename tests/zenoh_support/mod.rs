@@ -218,6 +218,17 @@ impl Proc {
         }
     }
 
+    /// Waits for the process to exit (at most `timeout`) and asserts that it succeeded, showing its
+    /// stderr when it did not.
+    pub fn finish_ok(&mut self, timeout: Duration) {
+        let status = self.finish(timeout);
+        assert!(
+            status.success(),
+            "myoflow exited with {status}:\n{}",
+            self.stderr_text()
+        );
+    }
+
     pub fn kill(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
