@@ -38,8 +38,10 @@ pub fn library_file_name(name: &str) -> String {
 ///
 /// 1. each directory of `MYOFLOW_PLUGIN_PATH` (`:`-separated, `;` on Windows), first match wins;
 /// 2. the cargo workspace's `target/release` and `target/debug` (`$CARGO_TARGET_DIR` if set): when
-///    both hold the library, the one built most recently. The workspace is the nearest ancestor of the
-///    graph file's directory (else of the current directory) whose `Cargo.toml` has a `[workspace]`.
+///    both hold the library, the one built most recently. The workspace is the nearest ancestor of
+///    `base_dir` (the graph file's directory; the current directory for `--plugin NAME`) whose
+///    `Cargo.toml` has a `[workspace]`. A graph outside any workspace finds names only through
+///    `MYOFLOW_PLUGIN_PATH`: the directory a command happens to run in never adds libraries.
 #[derive(Clone, Debug, Default)]
 pub struct PluginSearch {
     /// Searched in order; the first that holds the file wins.
@@ -58,12 +60,7 @@ impl PluginSearch {
                     .collect()
             })
             .unwrap_or_default();
-        let workspace = find_workspace(base_dir).or_else(|| {
-            std::env::current_dir()
-                .ok()
-                .and_then(|d| find_workspace(&d))
-        });
-        let build_dirs = match workspace {
+        let build_dirs = match find_workspace(base_dir) {
             None => Vec::new(),
             Some(ws) => {
                 let target = match std::env::var_os("CARGO_TARGET_DIR") {
@@ -247,6 +244,14 @@ mod tests {
             .resolve(&PluginRef::Name("../x".into()), Path::new("/"))
             .unwrap_err();
         assert!(matches!(bad, PluginError::BadName(_)));
+    }
+
+    #[test]
+    fn a_graph_outside_any_workspace_searches_no_build_directory() {
+        // Even when the command runs inside this workspace: the current directory adds nothing.
+        let outside = scratch("outside");
+        assert_eq!(find_workspace(&outside), None);
+        assert!(PluginSearch::from_env(&outside).build_dirs.is_empty());
     }
 
     #[test]

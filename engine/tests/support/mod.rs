@@ -298,5 +298,59 @@ pub fn registry() -> Registry {
     r.register::<BlockSum>().unwrap();
     r.register::<NanEveryThird>().unwrap();
     r.register::<Panicky>().unwrap();
+    r.register::<StopProbe>().unwrap();
     r
+}
+
+/// What `test.stop_probe` components saw, by their `probe` param: ticks stepped, and whether their
+/// `stop` ran (a driver's `stop` is where it reaches its safe state).
+pub static PROBES: std::sync::Mutex<Vec<(String, u64, bool)>> = std::sync::Mutex::new(Vec::new());
+
+/// The record of the probe named `probe`, if its `stop` ran.
+pub fn probe_stopped(probe: &str) -> Option<u64> {
+    let seen = PROBES.lock().unwrap_or_else(|e| e.into_inner());
+    seen.iter()
+        .find(|(name, _, stopped)| name == probe && *stopped)
+        .map(|(_, ticks, _)| *ticks)
+}
+
+/// `test.stop_probe`: counts its ticks and records them in [`PROBES`] when its `stop` runs, as a
+/// driver's safe stop would be observed.
+pub struct StopProbe {
+    out: Output,
+    probe: String,
+    ticks: u64,
+}
+#[derive(Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StopProbeParams {
+    pub probe: String,
+}
+impl Component for StopProbe {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        self.ticks += 1;
+        ctx.output(self.out).fill(self.ticks as f64);
+        Ok(())
+    }
+    fn stop(&mut self) -> Result<(), ComponentError> {
+        let mut seen = PROBES.lock().unwrap_or_else(|e| e.into_inner());
+        seen.push((self.probe.clone(), self.ticks, true));
+        Ok(())
+    }
+}
+impl ComponentKind for StopProbe {
+    type Params = StopProbeParams;
+    type Ports = Output;
+    const KIND: &'static str = "test.stop_probe";
+    const DOC: &'static str = "Records its ticks when stopped.";
+    fn declare(_: &StopProbeParams, cx: &mut DeclareContext<'_>) -> Result<Output, BuildError> {
+        Ok(cx.output("out", 1, "tick count"))
+    }
+    fn build(p: &StopProbeParams, out: Output, _: &BuildEnv) -> Result<Self, BuildError> {
+        Ok(StopProbe {
+            out,
+            probe: p.probe.clone(),
+            ticks: 0,
+        })
+    }
 }
