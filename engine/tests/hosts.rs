@@ -113,6 +113,131 @@ mod zenoh_settings {
             "{msg}"
         );
     }
+
+    /// SPLIT with both hosts on mutual TLS, naming their certificates; `ops.lab` reads pc2.
+    fn authenticated() -> String {
+        let mtls = r#"zenoh = { "transport/link/tls/enable_mtls" = true }"#;
+        SPLIT
+            .replace(
+                "listen = [\"tcp/0.0.0.0:7447\"]\n",
+                &format!("listen = [\"tls/pc1.lab:7447\"]\nidentity = \"pc1.lab\"\n{mtls}\n"),
+            )
+            .replace(
+                "connect = [\"tcp/192.168.1.10:7447\"]\nmode = \"client\"\nconfig = \"zenoh/pc2.json5\"\n",
+                &format!("connect = [\"tls/pc1.lab:7447\"]\nidentity = \"pc2.lab\"\nreaders = [\"ops.lab\"]\n{mtls}\n"),
+            )
+    }
+
+    #[test]
+    fn an_authenticated_graph_names_every_hosts_certificate_and_links_over_mutual_tls_only() {
+        let g = load(&authenticated()).unwrap();
+        assert!(check_hosts(&g).is_ok());
+
+        let msg = only_zenoh_error(&authenticated().replace("identity = \"pc2.lab\"\n", ""));
+        assert!(
+            msg.contains("host `pc2`: host `pc1` names its `identity`"),
+            "{msg}"
+        );
+        let msg = only_zenoh_error(&authenticated().replace("\"pc2.lab\"", "\"pc1.lab\""));
+        assert!(
+            msg.contains("host `pc2`: host `pc1` has the same identity"),
+            "{msg}"
+        );
+        let msg = only_zenoh_error(&authenticated().replace(
+            "tls/pc1.lab:7447\"]\nidentity = \"pc2",
+            "tcp/pc1.lab:7447\"]\nidentity = \"pc2",
+        ));
+        assert!(
+            msg.contains("host `pc2`: an authenticated host links over mutual TLS only"),
+            "{msg}"
+        );
+        let msg = only_zenoh_error(&authenticated().replacen(
+            "enable_mtls\" = true",
+            "enable_mtls\" = false",
+            1,
+        ));
+        assert!(
+            msg.contains("host `pc1`: an authenticated host links over mutual TLS only"),
+            "{msg}"
+        );
+        let msg = only_zenoh_error(&authenticated().replace("\"ops.lab\"", "\"ops\\u001b[2J\""));
+        assert!(msg.contains("cannot contain control characters"), "{msg}");
+    }
+
+    /// Rules of `acl` that allow `message` in `flow` for `subject`, as their key expressions.
+    fn allowed(acl: &serde_json::Value, subject: &str, flow: &str, message: &str) -> Vec<String> {
+        let policies = acl["policies"].as_array().unwrap();
+        let rules = acl["rules"].as_array().unwrap();
+        let mut keys = Vec::new();
+        for p in policies.iter().filter(|p| p["subjects"][0] == subject) {
+            let rule = rules.iter().find(|r| r["id"] == p["rules"][0]).unwrap();
+            let messages = rule["messages"].as_array().unwrap();
+            if rule["flows"][0] == flow && messages.iter().any(|m| m == message) {
+                let exprs = rule["key_exprs"].as_array().unwrap();
+                keys.extend(exprs.iter().map(|k| k.as_str().unwrap().to_string()));
+            }
+        }
+        keys.sort();
+        keys
+    }
+
+    #[test]
+    fn each_host_accepts_a_key_only_from_the_host_that_owns_it() {
+        use myoflow_engine::transport::zenoh::access_control;
+        let g = load(&authenticated()).unwrap();
+        let settings: Vec<_> = g
+            .hosts
+            .iter()
+            .map(|h| (h.name.clone(), HostSettings::of(h, &g.source).unwrap()))
+            .collect();
+        let acl = access_control(&g, "pc2", &settings).expect("an authenticated host has an ACL");
+        assert_eq!(acl["default_permission"], "deny");
+        let subjects = acl["subjects"].as_array().unwrap();
+        assert_eq!(subjects[0]["cert_common_names"][0], "pc1.lab");
+        assert_eq!(subjects[1]["cert_common_names"][0], "ops.lab");
+        // pc2 takes `src` (on pc1) only from pc1, and only pc1's presence from pc1.
+        assert_eq!(
+            allowed(&acl, "host pc1", "ingress", "put"),
+            ["myoflow/demo/src/*"]
+        );
+        assert_eq!(
+            allowed(&acl, "host pc1", "ingress", "liveliness_token"),
+            ["myoflow/demo/@done/pc1", "myoflow/demo/@host/pc1"]
+        );
+        // Its reader may subscribe and list topics, never publish or pose as a host.
+        assert!(allowed(&acl, "readers", "ingress", "put").is_empty());
+        assert!(allowed(&acl, "readers", "ingress", "liveliness_token").is_empty());
+        assert_eq!(
+            allowed(&acl, "readers", "ingress", "declare_subscriber"),
+            ["myoflow/demo/**"]
+        );
+        // What pc2 sends, to pc1 and its reader alike: its own keys and presence only.
+        for subject in ["host pc1", "readers"] {
+            assert_eq!(
+                allowed(&acl, subject, "egress", "put"),
+                ["myoflow/demo/f/*"]
+            );
+        }
+        // pc1 has no reader: only pc2 is a subject there; a graph without identities has no ACL.
+        let acl1 = access_control(&g, "pc1", &settings).unwrap();
+        assert_eq!(acl1["subjects"].as_array().unwrap().len(), 1);
+        assert_eq!(
+            allowed(&acl1, "host pc2", "ingress", "put"),
+            ["myoflow/demo/f/*"]
+        );
+        let open = load(SPLIT).unwrap();
+        let plain: Vec<_> = open
+            .hosts
+            .iter()
+            .map(|h| (h.name.clone(), HostSettings::of(h, &open.source).unwrap()))
+            .collect();
+        assert!(access_control(&open, "pc1", &plain).is_none());
+        // zenoh accepts it as its configuration.
+        let mut config = myoflow_engine::transport::zenoh::zenoh_crate::Config::default();
+        config
+            .insert_json5("access_control", &acl.to_string())
+            .unwrap();
+    }
 }
 
 #[test]

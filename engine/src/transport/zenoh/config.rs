@@ -171,6 +171,8 @@ mod tests {
                 "transport/link/tls/root_ca_certificate".into(),
                 "\"ca.pem\"".into(),
             )],
+            identity: None,
+            readers: Vec::new(),
         }
     }
 

@@ -257,7 +257,21 @@ fn open_session(graph: &Graph, host: &str) -> Result<Session, NetworkError> {
     if let Some(warning) = super::config::exposure(host, &settings) {
         tracing::warn!("{warning}");
     }
-    let config = host_config(&settings).map_err(|e| open_err(host, e))?;
+    let mut config = host_config(&settings).map_err(|e| open_err(host, e))?;
+    let every_host: Vec<(String, HostSettings)> = graph
+        .hosts
+        .iter()
+        .filter_map(|h| Some((h.name.clone(), HostSettings::of(h, &graph.source).ok()?)))
+        .collect();
+    if let Some(acl) = super::access::access_control(graph, host, &every_host) {
+        config
+            .insert_json5("access_control", &acl.to_string())
+            .map_err(|e| open_err(host, format!("its access control: {e}")))?;
+        tracing::info!(
+            "host `{host}`: access control on, keyed on certificate names ({} subjects)",
+            acl["subjects"].as_array().map_or(0, Vec::len)
+        );
+    }
     zenoh::open(config).wait().map_err(|e| open_err(host, e))
 }
 

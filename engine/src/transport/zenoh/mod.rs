@@ -7,6 +7,7 @@
 //! [`ZenohHost`] is a host's session, its presence on the network and the start it agrees on with
 //! the other hosts; [`tools`] is what `myoflow echo` and `myoflow topics` use.
 
+mod access;
 mod config;
 mod host;
 mod peers;
@@ -18,6 +19,7 @@ mod subscribe;
 pub mod tools;
 pub mod wire;
 
+pub use access::access_control;
 pub use config::{host_config, tool_config, Endpoints, EMBEDDED_DEFAULTS};
 pub use host::{HostOptions, ZenohHost};
 pub use publish::{unix_now_ns, TopicOut, ZenohOutbound};

@@ -7,7 +7,12 @@
 //! config = "zenoh/robot.json5"             # a zenoh configuration file, relative to the graph file
 //! mode = "peer"                            # or "client" (of a router named in `connect`)
 //! zenoh = { "transport/link/tls/root_ca_certificate" = "certs/ca.pem" }   # any zenoh setting
+//! identity = "robot-pc.lab"                # the common name of the certificate it presents (mTLS)
+//! readers = ["operator-pc.lab"]            # certificates that may read its topics (`myoflow echo`)
 //! ```
+//!
+//! A graph whose hosts name their `identity` is *authenticated*: every host must name one, link over
+//! mutual TLS only, and gets a zenoh access-control list built from the graph ([`super::access`]).
 //!
 //! A graph with hosts also puts its name, its component ids and their port names into zenoh keys
 //! (`myoflow/<graph>/<component>/<port>`), so [`check_hosts`] checks those too.
@@ -46,6 +51,10 @@ struct RawSettings {
     mode: Option<HostMode>,
     #[serde(default)]
     zenoh: toml::Table,
+    #[serde(default)]
+    identity: Option<String>,
+    #[serde(default)]
+    readers: Vec<String>,
 }
 
 /// One host's zenoh settings, checked.
@@ -61,6 +70,53 @@ pub struct HostSettings {
     pub mode: Option<HostMode>,
     /// zenoh configuration settings as (path, JSON value), applied last.
     pub zenoh: Vec<(String, String)>,
+    /// The common name of the certificate this host presents on its mutual-TLS links: who the
+    /// other hosts' access control lets publish this host's keys.
+    pub identity: Option<String>,
+    /// Common names of certificates (operator PCs, `myoflow echo`) that may read this host's topics.
+    pub readers: Vec<String>,
+}
+
+/// The longest certificate common name accepted (X.509's `ub-common-name` is 64 characters; some
+/// CAs allow more).
+pub const MAX_IDENTITY_LEN: usize = 256;
+
+/// At most this many readers per host.
+pub const MAX_READERS: usize = 64;
+
+/// Why `name` cannot be a certificate common name in an access-control list, if it cannot.
+fn identity_problem(name: &str) -> Option<String> {
+    if name.is_empty() {
+        Some("a certificate common name cannot be empty".into())
+    } else if name.len() > MAX_IDENTITY_LEN {
+        Some(format!(
+            "a certificate common name is at most {MAX_IDENTITY_LEN} bytes"
+        ))
+    } else if name.chars().any(char::is_control) {
+        Some("a certificate common name cannot contain control characters".into())
+    } else {
+        None
+    }
+}
+
+impl HostSettings {
+    /// Whether every link of this host is mutual TLS: its endpoints all `tls/` or `quic/`, and
+    /// `transport/link/tls/enable_mtls = true` (or a `config` file, which is the user's to judge).
+    pub fn mutual_tls(&self) -> bool {
+        if self.config.is_some() {
+            return true;
+        }
+        let endpoints: Vec<&String> = self.listen.iter().chain(&self.connect).collect();
+        let all_tls = !endpoints.is_empty()
+            && endpoints
+                .iter()
+                .all(|e| e.starts_with("tls/") || e.starts_with("quic/"));
+        let mtls = self
+            .zenoh
+            .iter()
+            .any(|(path, json)| path == "transport/link/tls/enable_mtls" && json == "true");
+        all_tls && mtls
+    }
 }
 
 /// `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`: why `text` is not a zenoh endpoint, if it is not.
@@ -134,6 +190,27 @@ impl HostSettings {
                 )),
             }
         }
+        let named = raw.identity.iter().map(|n| (KeyPath::Key("identity"), n));
+        let readers = raw
+            .readers
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (KeyPath::Index(i), n));
+        for (step, name) in named.chain(readers) {
+            if let Some(reason) = identity_problem(name) {
+                let at = match step {
+                    KeyPath::Index(_) => vec![KeyPath::Key("readers"), step],
+                    _ => vec![step],
+                };
+                errors.push(bad(&at, reason));
+            }
+        }
+        if raw.readers.len() > MAX_READERS {
+            errors.push(bad(
+                &[KeyPath::Key("readers")],
+                format!("at most {MAX_READERS} readers per host"),
+            ));
+        }
         if !errors.is_empty() {
             return Err(errors);
         }
@@ -143,6 +220,8 @@ impl HostSettings {
             config: raw.config.map(|c| source.dir().join(c)),
             mode: raw.mode,
             zenoh,
+            identity: raw.identity,
+            readers: raw.readers,
         })
     }
 }
@@ -166,6 +245,9 @@ pub fn check_hosts(graph: &Graph) -> Result<(), GraphErrors> {
             errors.extend(e);
         }
     }
+    if errors.is_empty() {
+        errors.extend(authentication_problems(graph));
+    }
     let not_key_safe = |at: &crate::graph::Location, what: &str, name: &str| {
         key_chunk_problem(name).map(|reason| GraphError::NotKeySafe {
             at: at.clone(),
@@ -187,6 +269,53 @@ pub fn check_hosts(graph: &Graph) -> Result<(), GraphErrors> {
     } else {
         Err(GraphErrors(errors))
     }
+}
+
+/// In a graph where any host names its `identity`, every host must, and link over mutual TLS only:
+/// the access control that keeps others out keys on certificate names, which only mutual TLS gives
+/// both ends of a link (zenoh's user/password authentication tells only the listening side who
+/// connected, so it cannot be what the connecting side's access control trusts).
+fn authentication_problems(graph: &Graph) -> Vec<GraphError> {
+    let settings: Vec<(&HostDecl, HostSettings)> = graph
+        .hosts
+        .iter()
+        .filter_map(|h| Some((h, HostSettings::of(h, &graph.source).ok()?)))
+        .collect();
+    let Some((named, _)) = settings.iter().find(|(_, s)| s.identity.is_some()) else {
+        return Vec::new();
+    };
+    let mut errors = Vec::new();
+    for (k, (host, s)) in settings.iter().enumerate() {
+        let shared = settings[..k]
+            .iter()
+            .find(|(_, o)| o.identity.is_some() && o.identity == s.identity);
+        let message = if let Some((other, _)) = shared {
+            format!(
+                "host `{}` has the same identity: the access control could not tell them apart; \
+                 give each host its own certificate",
+                other.name
+            )
+        } else if s.identity.is_none() {
+            format!(
+                "host `{}` names its `identity`, so this graph is authenticated and every host \
+                 must name the common name of its certificate: add `identity = \"...\"`",
+                named.name
+            )
+        } else if !s.mutual_tls() {
+            "an authenticated host links over mutual TLS only: make every `listen` and `connect` \
+             endpoint `tls/...` and set `\"transport/link/tls/enable_mtls\" = true` in its `zenoh` \
+             settings (docs/zenoh.md, \"A lab set-up\")"
+                .to_string()
+        } else {
+            continue;
+        };
+        errors.push(GraphError::BadHost {
+            at: host.at.clone(),
+            host: host.name.clone(),
+            message,
+        });
+    }
+    errors
 }
 
 #[cfg(test)]
