@@ -108,29 +108,128 @@ fn holding_ticks(table: &str) -> u64 {
         .unwrap_or_else(|| panic!("no holding count in:\n{table}"))
 }
 
+/// Starts host `name` of `graph` in wall-clock time for `duration`.
+fn run_host(graph: &str, name: &str, duration: &str) -> Proc {
+    Proc::spawn(&[
+        "run",
+        graph,
+        "--host",
+        name,
+        "--clock",
+        "wall",
+        "--duration",
+        duration,
+        "--start-timeout",
+        "30 s",
+        "--max-overruns",
+        "100",
+        "--max-lateness",
+        "1 h",
+    ])
+}
+
+/// The graph time, in seconds, at which `log` says `what` (`host `robot` was lost at graph time
+/// 2.345 s`, `joins a run under way at graph time 2.5 s`).
+fn graph_time_of(log: &str, what: &str) -> f64 {
+    let line = log
+        .lines()
+        .find(|l| l.contains(what))
+        .unwrap_or_else(|| panic!("no `{what}` in:\n{log}"));
+    let (_, after) = line.split_once("graph time ").expect("a graph time");
+    let number: String = after
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    number.parse().expect("seconds")
+}
+
+const ROBOT_HZ: f64 = 400.0;
+const RESTART_RUN_S: f64 = 10.0;
+
+#[test]
+fn when_the_acquisition_host_restarts_the_robot_follows_the_arm_again() {
+    let dir = test_dir("emg-teleop-restart-acquisition");
+    let graph = relocate("emg_teleop_two_host.toml", &dir, free_port());
+    let graph = graph.to_string_lossy().into_owned();
+    let mut robot = run_host(&graph, "robot", "10 s");
+    let mut acquisition = run_host(&graph, "acquisition", "10 s");
+    let present = robot.wait_stderr("host `acquisition` is present", Duration::from_secs(30));
+    assert!(present.is_some(), "{}", robot.stderr_text());
+    std::thread::sleep(Duration::from_millis(2000));
+    acquisition.kill();
+    let lost = robot.wait_stderr("host `acquisition` was lost", Duration::from_secs(30));
+    assert!(lost.is_some(), "{}", robot.stderr_text());
+    let mut again = run_host(&graph, "acquisition", "10 s");
+    assert!(
+        again
+            .wait_stderr("joins a run under way", Duration::from_secs(30))
+            .is_some(),
+        "{}",
+        again.stderr_text()
+    );
+    again.finish_ok(Duration::from_secs(60));
+    assert_eq!(robot.finish(Duration::from_secs(60)).code(), Some(4));
+    let log = robot.stderr_text();
+    assert!(log.contains("host `acquisition` is back"), "{log}");
+
+    // The restarted host's streams start over (counted), the hand reaches ik again, and from then
+    // on the robot follows it: it held (if the gap outlasted ik's 100 ms and pa10's 50 ms) for
+    // less than the whole time since the loss.
+    let summary = robot.stdout_text();
+    let hand = link_row(&summary, "hand_corrected.hand → ik.hand");
+    assert!(hand.restarts >= 1, "{summary}");
+    let lost_at = graph_time_of(&log, "was lost");
+    let joined_at = graph_time_of(&again.stderr_text(), "joins a run under way");
+    let table = std::fs::read_to_string(dir.join("robot.md")).expect("the robot's table");
+    let held = holding_ticks(&table) as f64;
+    let since_loss = (RESTART_RUN_S - lost_at) * ROBOT_HZ;
+    let after_rejoin = (RESTART_RUN_S - joined_at) * ROBOT_HZ;
+    assert!(
+        held < since_loss - 0.5 * after_rejoin,
+        "held {held} of the {since_loss} ticks since the loss at {lost_at} s, though the host \
+         rejoined at {joined_at} s:\n{table}"
+    );
+}
+
+#[test]
+fn when_the_robot_host_restarts_it_joins_the_run_and_follows_the_arm() {
+    let dir = test_dir("emg-teleop-restart-robot");
+    let graph = relocate("emg_teleop_two_host.toml", &dir, free_port());
+    let graph = graph.to_string_lossy().into_owned();
+    let mut robot = run_host(&graph, "robot", "10 s");
+    let mut acquisition = run_host(&graph, "acquisition", "10 s");
+    let present = robot.wait_stderr("host `acquisition` is present", Duration::from_secs(30));
+    assert!(present.is_some(), "{}", robot.stderr_text());
+    std::thread::sleep(Duration::from_millis(2000));
+    robot.kill();
+    let lost = acquisition.wait_stderr("host `robot` was lost", Duration::from_secs(30));
+    assert!(lost.is_some(), "{}", acquisition.stderr_text());
+    let mut again = run_host(&graph, "robot", "10 s");
+    assert_eq!(acquisition.finish(Duration::from_secs(60)).code(), Some(4));
+    assert!(acquisition.stderr_text().contains("host `robot` is back"));
+    let status = again.finish(Duration::from_secs(60));
+    assert!(status.success(), "{}", again.stderr_text());
+
+    // The restarted robot starts at the present graph time and follows the hand from there: every
+    // link from the acquisition host delivers, and it holds for only part of its run.
+    let joined_at = graph_time_of(&again.stderr_text(), "joins a run under way");
+    let summary = again.stdout_text();
+    let hand = link_row(&summary, "hand_corrected.hand → ik.hand");
+    assert!(hand.received > 0, "{summary}");
+    let table = std::fs::read_to_string(dir.join("robot.md")).expect("the robot's table");
+    let its_ticks = (RESTART_RUN_S - joined_at) * ROBOT_HZ;
+    assert!(
+        (holding_ticks(&table) as f64) < 0.5 * its_ticks,
+        "the restarted robot held most of its {its_ticks} ticks:\n{table}"
+    );
+}
+
 #[test]
 fn when_the_acquisition_host_dies_the_robot_holds_and_the_run_says_so() {
     let dir = test_dir("emg-teleop-lost");
     let graph = relocate("emg_teleop_two_host.toml", &dir, free_port());
     let graph = graph.to_string_lossy().into_owned();
-    let host = |name: &str| {
-        Proc::spawn(&[
-            "run",
-            &graph,
-            "--host",
-            name,
-            "--clock",
-            "wall",
-            "--duration",
-            "6 s",
-            "--start-timeout",
-            "30 s",
-            "--max-overruns",
-            "100",
-            "--max-lateness",
-            "1 h",
-        ])
-    };
+    let host = |name: &str| run_host(&graph, name, "6 s");
     let mut robot = host("robot");
     let acquisition = host("acquisition");
     assert!(
