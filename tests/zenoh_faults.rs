@@ -195,3 +195,46 @@ fn payloads_that_do_not_decode_are_rejected_and_never_read() {
         assert_eq!(x, ramp(k * PERIOD_NS), "x = {x} at {t} ns was mis-read");
     }
 }
+
+/// A simulated split run waits for every remote sample, so it is as deterministic as one process;
+/// a host lost on the way breaks that (the others go on without its samples), and the run says so
+/// and exits with status 4 instead of passing its results off as reproducible.
+#[test]
+fn a_simulated_run_that_loses_a_host_says_it_is_not_deterministic() {
+    let dir = test_dir("sim-lost");
+    let graph = SplitGraph::write(&dir, "10 min");
+    let path = graph.path.to_string_lossy().into_owned();
+    let host = |name: &str, duration: &str| {
+        Proc::spawn(&[
+            "run",
+            &path,
+            "--host",
+            name,
+            "--clock",
+            "sim",
+            "--duration",
+            duration,
+            "--start-timeout",
+            "20 s",
+        ])
+    };
+    // `a` could not finish a simulated day before it is killed; `b` stops after 10 minutes.
+    let mut a = host("a", "24 h");
+    let mut b = host("b", "10 min");
+    assert!(
+        b.wait_stderr("host `a` is present", Duration::from_secs(20))
+            .is_some(),
+        "{}",
+        b.stderr_text()
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    a.kill();
+    let status = b.finish(Duration::from_secs(60));
+    let stderr = b.stderr_text();
+    assert_eq!(status.code(), Some(4), "{stderr}");
+    assert!(stderr.contains("host `a` was lost"), "{stderr}");
+    assert!(
+        stderr.contains("this simulated run is not deterministic"),
+        "{stderr}"
+    );
+}

@@ -134,6 +134,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
                 "{}: the network misbehaved during the run (see above)",
                 args.graph.display()
             );
+            if args.clock == ClockMode::Sim {
+                // A sim-clock link whose producer is lost (or whose frames were refused) goes on
+                // without the samples it would have waited for.
+                eprintln!(
+                    "{}: this simulated run is not deterministic: its results may differ from a one-process run of the same graph and seed",
+                    args.graph.display()
+                );
+            }
             Ok(ExitCode::from(EXIT_NETWORK_ALARM))
         }
         _ => Ok(code),
