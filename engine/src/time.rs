@@ -122,6 +122,10 @@ impl Rate {
     pub fn as_hz_f64(self) -> f64 {
         self.num as f64 / self.den as f64
     }
+    /// The rate as its reduced fraction `(num, den)` of hertz.
+    pub fn fraction(self) -> (u64, u64) {
+        (self.num, self.den)
+    }
     /// The time of tick `k`: `floor(k · 1e9 · den / num)` ns.
     pub fn tick_time(self, k: u64) -> Time {
         Time(((k as u128 * 1_000_000_000u128 * self.den as u128) / self.num as u128) as u64)

@@ -6,6 +6,7 @@ mod dot;
 mod echo;
 mod fit;
 mod list;
+mod record;
 mod run;
 mod signals;
 mod topics;

@@ -42,6 +42,13 @@ pub struct RunArgs {
     /// Wall clock: the largest lateness of any tick before the run is called late (exit status 3).
     #[arg(long, default_value = "10 ms", value_name = "SPAN")]
     pub max_lateness: Span,
+    /// Record every output port of the components this process runs to an MCAP file, each sample
+    /// with its exact stamp (`source.replay` plays it back; `myoflow inspect` summarises it).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// With --record: only these components or ports (`subject`, `subject.emg`), comma-separated.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', requires = "record")]
+    pub record_only: Vec<String>,
 }
 
 fn percent(s: &str) -> Result<f64, String> {
@@ -110,6 +117,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
             (runtime, None)
         }
     };
+    let mut runtime = runtime;
+    let recorder = match &args.record {
+        Some(path) => Some(super::record::start(
+            path,
+            &graph,
+            &mut runtime,
+            args.host.as_deref(),
+            args.clock,
+            args.seed.unwrap_or(graph.seed),
+            &args.record_only,
+        )?),
+        None => None,
+    };
     let received = signals::watch(runtime.stop_handle())?;
     let report = runtime
         .run(RunOptions {
@@ -120,6 +140,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("running {}", args.graph.display()))?;
     print!("{}", report.table());
+    if let Some(recorder) = recorder {
+        let r = recorder.finish()?;
+        println!(
+            "recorded {} samples to {} ({:.1} MB){}",
+            r.samples,
+            r.path.display(),
+            r.bytes as f64 / 1e6,
+            if r.dropped > 0 {
+                format!("; {} samples dropped: the disk did not keep up", r.dropped)
+            } else {
+                String::new()
+            }
+        );
+    }
     let alarms = host.map(|host| {
         print!("{}", host.summary());
         host.alarms()

@@ -2,8 +2,8 @@
 //! [`dynamics`], [`kinematics`], [`sysid`], the exoskeleton's [`muscle_model`] and its
 //! [`neurofuzzy`] modifier), the moving-window feeding of the windowed filters
 //! ([`dsp::moving_window`]), the scoring sinks' trial tables ([`report`]), the TOML model files'
-//! common checks ([`model_file`]), param checks ([`checks`]) and crash-safe file writing
-//! ([`files`]).
+//! common checks ([`model_file`]), param checks ([`checks`]), crash-safe file writing
+//! ([`files`]) and MCAP recordings of ports ([`recording`]).
 
 pub mod bayes;
 pub mod checks;
@@ -14,6 +14,7 @@ pub mod kinematics;
 pub mod model_file;
 pub mod muscle_model;
 pub mod neurofuzzy;
+pub mod recording;
 pub mod report;
 pub mod sysid;
 

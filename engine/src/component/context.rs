@@ -88,8 +88,20 @@ impl<'a> DeclareContext<'a> {
             ty: PortType { elem, width },
             doc: doc.into(),
             channels: Vec::new(),
+            unit: String::new(),
         });
         self.ports.outputs.len() - 1
+    }
+
+    /// Names the channels of `output` and states their unit (either may be empty), for recordings
+    /// and tools: `cx.describe(emg, &["biceps", "triceps"], "V")`. A list of names must have one per
+    /// channel.
+    pub fn describe(&mut self, output: impl OutputPort, channels: &[&str], unit: &str) {
+        let spec = &mut self.ports.outputs[output.index()];
+        if channels.is_empty() || channels.len() == spec.ty.width {
+            spec.channels = channels.iter().map(|c| c.to_string()).collect();
+        }
+        spec.unit = unit.to_string();
     }
 
     /// A required `f64` input of `width` channels, resampled to one value per tick.

@@ -72,8 +72,11 @@ pub struct OutputSpec {
     pub name: String,
     pub ty: PortType,
     pub doc: String,
-    /// The name of every channel, when the component names them (a results row's columns); else empty.
+    /// The name of every channel, when the component names them (a results row's columns, the
+    /// muscles of an EMG port); else empty.
     pub channels: Vec<String>,
+    /// The unit of every channel (`rad`, `V`, `N·m`), when the component states one; else empty.
+    pub unit: String,
 }
 
 impl OutputSpec {

@@ -26,7 +26,7 @@ use crate::runtime::assemble::{Assembly, Threads};
 use crate::runtime::gate::StartGate;
 use crate::runtime::partition::{Partition, Sink};
 use crate::time::{ClockMode, Span, Time};
-use crate::transport::{HostNetwork, Tap};
+use crate::transport::{HostNetwork, Outbound, Tap};
 
 /// How a run goes.
 #[derive(Clone, Copy, Debug)]
@@ -116,6 +116,17 @@ impl Runtime {
 
     /// Records every sample output `component.port` publishes. Call before [`Runtime::run`].
     pub fn tap(&mut self, port: &str) -> Result<Tap, RunError> {
+        let tap = Tap::new();
+        self.attach(port, Box::new(tap.outbound()))?;
+        Ok(tap)
+    }
+
+    /// Hands every sample output `component.port` publishes to `sink`, with its stamp, and every
+    /// watermark (`Time(u64::MAX)` when the component stops): how a recorder sees the run. `sink`
+    /// runs on the component's scheduler thread, inside its tick, so it must not block for long
+    /// (unless in simulated time, where blocking only slows the run) nor allocate per sample. Call
+    /// before [`Runtime::run`].
+    pub fn attach(&mut self, port: &str, sink: Box<dyn Outbound>) -> Result<(), RunError> {
         let unknown = || RunError::UnknownTap(port.to_string());
         let (id, out) = port.split_once('.').ok_or_else(unknown)?;
         let node = self
@@ -129,9 +140,17 @@ impl Runtime {
             .iter_mut()
             .find(|r| r.name == out)
             .ok_or_else(unknown)?;
-        let tap = Tap::new();
-        route.sinks.push(Sink::Out(Box::new(tap.outbound())));
-        Ok(tap)
+        route.sinks.push(Sink::Out(sink));
+        Ok(())
+    }
+
+    /// The components this runtime runs, as `(id, kind)`, in partition order.
+    pub fn components(&self) -> Vec<(String, String)> {
+        self.partitions
+            .iter()
+            .flat_map(|p| p.nodes.iter())
+            .map(|n| (n.id.clone(), n.kind.clone()))
+            .collect()
     }
 
     /// Runs until the duration ends (or forever when neither the options nor the graph set one).
