@@ -5,6 +5,7 @@ mod describe;
 mod dot;
 mod echo;
 mod fit;
+mod inspect;
 mod list;
 mod record;
 mod run;
@@ -75,6 +76,8 @@ pub enum Command {
     Topics(topics::TopicsArgs),
     /// Identify a model from a recording: `myoflow fit armax RECORDING.csv …`.
     Fit(fit::FitArgs),
+    /// Summarise a recording (`run --record`): per port, samples, rate, start, end and gaps.
+    Inspect(inspect::InspectArgs),
 }
 
 /// Runs the command; its exit status when it did not fail.
@@ -94,6 +97,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Echo(args) => echo::echo(args),
         Command::Topics(args) => topics::topics(args),
         Command::Fit(args) => fit::fit(args),
+        Command::Inspect(args) => inspect::inspect(&args),
     }
     .map(|()| done)
 }

@@ -236,7 +236,7 @@ impl ComponentKind for SimulatedArmSubject {
         cx: &mut DeclareContext<'_>,
     ) -> Result<SimulatedArmSubjectPorts, BuildError> {
         p.check(cx.rate())?;
-        Ok(SimulatedArmSubjectPorts {
+        let ports = SimulatedArmSubjectPorts {
             emg: cx.output("emg", 4, "raw EMG: biceps, triceps, FCU, ECU, V"),
             tracker: cx.output(
                 "tracker",
@@ -256,7 +256,14 @@ impl ComponentKind for SimulatedArmSubject {
                 2,
                 "θ of the trial's line from rest to target, rad; 1 during a trial",
             ),
-        })
+        };
+        cx.describe(ports.emg, &["biceps", "triceps", "fcu", "ecu"], "V");
+        cx.describe(ports.tracker, &["x", "y", "z"], "m");
+        cx.describe(ports.joints, &["shoulder", "elbow", "wrist"], "rad");
+        cx.describe(ports.hand, &["x2", "y2"], "m");
+        cx.describe(ports.protocol, &["trial", "target", "speed", "phase"], "");
+        cx.describe(ports.markers, &["shoulder", "elbow", "wrist"], "rad");
+        Ok(ports)
     }
 
     fn build(

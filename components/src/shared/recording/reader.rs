@@ -77,23 +77,33 @@ pub struct Recording {
     pub truncated: Option<String>,
 }
 
+/// The bytes of the file at `path`, if it is no larger than [`MAX_RECORDING_BYTES`].
+fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
+    let io = |source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let bytes = std::fs::metadata(path).map_err(io)?.len();
+    if bytes > MAX_RECORDING_BYTES {
+        return Err(ReadError::TooLarge {
+            path: path.to_path_buf(),
+            bytes,
+        });
+    }
+    std::fs::read(path).map_err(io)
+}
+
 impl Recording {
     /// Reads `path`; with `only_component`, the samples of that component's ports only (the
     /// others are listed without samples).
     pub fn read(path: &Path, only_component: Option<&str>) -> Result<Recording, ReadError> {
-        let io = |source| ReadError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        let bytes = std::fs::metadata(path).map_err(io)?.len();
-        if bytes > MAX_RECORDING_BYTES {
-            return Err(ReadError::TooLarge {
-                path: path.to_path_buf(),
-                bytes,
-            });
-        }
-        let data = std::fs::read(path).map_err(io)?;
-        Recording::parse(&data, path, only_component)
+        Recording::parse(&read_bounded(path)?, path, only_component, true)
+    }
+
+    /// Reads `path` for its layout and every sample's stamp, without decoding values (what
+    /// `myoflow inspect` needs): every port's `values` stays empty.
+    pub fn read_stamps(path: &Path) -> Result<Recording, ReadError> {
+        Recording::parse(&read_bounded(path)?, path, None, false)
     }
 
     /// The port `component.port`, if recorded.
@@ -108,7 +118,12 @@ impl Recording {
         self.components.iter().find(|c| c.id == id)
     }
 
-    fn parse(data: &[u8], path: &Path, only: Option<&str>) -> Result<Recording, ReadError> {
+    fn parse(
+        data: &[u8],
+        path: &Path,
+        only: Option<&str>,
+        decode: bool,
+    ) -> Result<Recording, ReadError> {
         let not_mcap = |message: String| ReadError::NotMcap {
             path: path.to_path_buf(),
             message,
@@ -137,10 +152,16 @@ impl Recording {
                         Err(e) => rec.truncated = Some(e.to_string()),
                     }
                     for r in pending.drain(..) {
-                        rec.take(r, path, only, &mut by_channel, &mut scratch)?;
+                        rec.take(r, path, (only, decode), &mut by_channel, &mut scratch)?;
                     }
                 }
-                Ok(r) => rec.take(r.into_owned(), path, only, &mut by_channel, &mut scratch)?,
+                Ok(r) => rec.take(
+                    r.into_owned(),
+                    path,
+                    (only, decode),
+                    &mut by_channel,
+                    &mut scratch,
+                )?,
                 Err(e) => {
                     rec.truncated = Some(e.to_string());
                     break;
@@ -157,7 +178,7 @@ impl Recording {
         &mut self,
         record: Record<'static>,
         path: &Path,
-        only: Option<&str>,
+        (only, decode): (Option<&str>, bool),
         by_channel: &mut BTreeMap<u16, usize>,
         scratch: &mut Vec<f64>,
     ) -> Result<(), ReadError> {
@@ -195,6 +216,10 @@ impl Recording {
                 };
                 let port = &mut self.ports[k];
                 if only.is_some_and(|c| c != port.info.component) {
+                    return Ok(());
+                }
+                if !decode {
+                    port.times.push(header.log_time);
                     return Ok(());
                 }
                 decode_sample(&data, port.info.elem, port.info.width, scratch).map_err(
