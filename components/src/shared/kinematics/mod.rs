@@ -6,6 +6,8 @@
 //! - [`straight_line`]: the bio-inspired motion law's line geometry, f1…f4 of eqs. 8–17;
 //! - [`pa10`]: the PA-10's Denavit–Hartenberg chain (eqs. 27–29), its planar form (eq. 22), the
 //!   human → robot transform (eqs. 23–24) and the planar inverse kinematics (eqs. 25–26);
+//! - [`pa10_arm5`]: its first five joints as the biomimetic inverse kinematics' task model
+//!   (p = [x y z r], the 4 × 5 Jacobian of eq. 11);
 //! - [`min_jerk`]: the minimum-jerk point-to-point profile of Flash & Hogan;
 //! - [`human_arm5`]: the 5-DoF human arm of the biomimetic inverse kinematics (Artemiadis, Katsiaris &
 //!   Kyriakopoulos, appendix, eqs. 22–38), its forward kinematics and the angles from two trackers.
@@ -26,6 +28,7 @@ pub mod exo7;
 pub mod human_arm5;
 pub mod min_jerk;
 pub mod pa10;
+pub mod pa10_arm5;
 pub mod planar_arm;
 pub mod straight_line;
 

@@ -55,7 +55,7 @@ pub const JOINT_SPEED_LIMITS_RAD_S: [f64; 7] = [
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 /// Eq. 27: T_{i−1,i} = Rz(q)·Tz(d)·Tx(a)·Rx(α) with a = 0.
-fn dh_transform(q: f64, alpha: f64, d: f64) -> Matrix4<f64> {
+pub(crate) fn dh_transform(q: f64, alpha: f64, d: f64) -> Matrix4<f64> {
     let (cq, sq, ca, sa) = (q.cos(), q.sin(), alpha.cos(), alpha.sin());
     Matrix4::new(
         cq,
@@ -191,4 +191,4 @@ pub fn planar_inverse(target: P2, q_orient: f64) -> PlanarIk {
 
 #[cfg(test)]
 #[path = "pa10_reference.rs"]
-mod reference;
+pub(crate) mod reference;

@@ -5,13 +5,13 @@
 
 use super::*;
 
-struct Config {
-    q: [f64; 7],
-    t: [[f64; 4]; 3],
-    j: [[f64; 7]; 6],
+pub(crate) struct Config {
+    pub(crate) q: [f64; 7],
+    pub(crate) t: [[f64; 4]; 3],
+    pub(crate) j: [[f64; 7]; 6],
 }
 
-const CONFIGS: [Config; 3] = [
+pub(crate) const CONFIGS: [Config; 3] = [
     Config {
         q: [
             -1.114289391692401,
