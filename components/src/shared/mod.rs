@@ -7,6 +7,7 @@
 
 pub mod bayes;
 pub mod checks;
+pub mod clik;
 pub mod dsp;
 pub mod dynamics;
 pub mod files;
