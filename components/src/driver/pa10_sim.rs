@@ -1,5 +1,7 @@
 //! `driver.pa10_sim`: a simulated PA-10 joint position servo (the paper's robot PC runs the PA-10
-//! position loop at 400 Hz over ARCNET, section III.A).
+//! position loop at 400 Hz over ARCNET, section III.A), or joint velocity servo (the biomimetic
+//! inverse kinematics' PC sends joint velocities at 500 Hz, Artemiadis, Katsiaris & Kyriakopoulos,
+//! section 3.1).
 
 use myoflow_engine::{
     BoolOutput, BuildEnv, BuildError, Component, ComponentError, ComponentKind, DeclareContext,
@@ -22,11 +24,18 @@ use crate::shared::kinematics::pa10::{
 /// limit: q is clamped into ±`joint_limits_rad` (velocity zeroed at the stop). A step from rest in r
 /// thus gives q(t) = r + (q0 − r)(1 + ωt)e^{−ωt} while the speed limit is not reached.
 ///
+/// With `command_mode = "velocity"` the command is instead the joint velocities, rad/s (the PA-10's
+/// servo amplifiers take velocity references over ARCNET): each tick the velocity is clamped to
+/// ±`speed_limits_rad_s` (a command beyond it is counted in `clamped_commands`), the joint moves by
+/// velocity·Δt (ideal velocity tracking, the paper gives no servo model) and stops at its angle limit
+/// (velocity zeroed there). A stale command is zero velocity; a rejected one keeps the previous.
+///
 /// Each tick first reads the command, then publishes the state at the tick's time, then integrates to
 /// the next tick (the measurement is what the encoders read now; a command acts from this tick on).
 ///
 /// Ports:
-/// - in `command` (f64 × 7, rad): joint position references q_R1…q_R7; give the link a `max_age`;
+/// - in `command` (f64 × 7, rad, or rad/s in velocity mode): joint position (velocity) references
+///   q_R1…q_R7; give the link a `max_age`;
 /// - out `measured` (f64 × 7, rad): joint angles; `velocity` (f64 × 7, rad/s);
 /// - out `hand` (f64 × 3, m): the flange position by the full DH chain (eq. 28) in the base frame;
 /// - out `holding` (bool × 1): the servo is not following the command input this tick (it is stale,
@@ -56,6 +65,7 @@ pub struct Pa10Sim {
     q: [f64; 7],
     v: [f64; 7],
     reference: [f64; 7],
+    mode: CommandMode,
     was_stale: bool,
     rejected: u64,
     clamped: u64,
@@ -99,6 +109,20 @@ pub struct Pa10SimParams {
     /// q_R6 = −π/4, the flange at (0.728, 0.021, 0.317) m pointing along X). Each within its limit.
     #[serde(default = "default_initial")]
     pub initial_rad: [f64; 7],
+    /// What `command` holds: "position" (default; rad) or "velocity" (rad/s).
+    #[serde(default)]
+    pub command_mode: CommandMode,
+}
+
+/// What the command input holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum CommandMode {
+    /// Joint position references, rad.
+    #[default]
+    Position,
+    /// Joint velocity references, rad/s.
+    Velocity,
 }
 
 fn default_natural_frequency() -> f64 {
@@ -163,6 +187,7 @@ impl ComponentKind for Pa10Sim {
             q: p.initial_rad,
             v: [0.0; 7],
             reference: p.initial_rad,
+            mode: p.command_mode,
             was_stale: true,
             rejected: 0,
             clamped: 0,
@@ -227,6 +252,39 @@ enum Admission {
 }
 
 impl Pa10Sim {
+    /// Velocity mode: takes a command as the velocity (clamped to the speed limits) unless it is not
+    /// finite.
+    fn admit_velocity(&mut self, command: &[f64]) -> Admission {
+        if !command.iter().all(|v| v.is_finite()) {
+            return Admission::Rejected;
+        }
+        let mut admission = Admission::Accepted;
+        for (i, c) in command.iter().enumerate() {
+            let max = self.speed[i];
+            if c.abs() > max {
+                admission = Admission::Clamped;
+            }
+            let v = c.clamp(-max, max);
+            // At a stop, a velocity further into it is zero.
+            let at_stop = self.q[i].abs() >= self.limits[i] && v * self.q[i] > 0.0;
+            self.v[i] = if at_stop { 0.0 } else { v };
+        }
+        admission
+    }
+
+    /// Velocity mode: moves every joint by its velocity over one tick, stopping at the limits.
+    fn integrate_velocity(&mut self) {
+        for i in 0..7 {
+            let (max, q) = (self.limits[i], self.q[i] + self.v[i] * self.dt);
+            if q.abs() >= max {
+                self.q[i] = max.copysign(q);
+                self.v[i] = 0.0;
+            } else {
+                self.q[i] = q;
+            }
+        }
+    }
+
     /// Checks a command against the limits and, unless it is rejected, makes it the reference.
     fn admit(&mut self, command: &[f64]) -> Admission {
         if !command.iter().all(|v| v.is_finite()) {
@@ -272,6 +330,9 @@ impl Pa10Sim {
 impl Component for Pa10Sim {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
         let ports = self.ports;
+        if self.mode == CommandMode::Velocity {
+            return self.step_velocity(ctx);
+        }
         let stale = ctx.is_stale(ports.command);
         let mut holding = stale;
         if stale {
@@ -291,6 +352,38 @@ impl Component for Pa10Sim {
         }
         self.was_stale = stale;
 
+        self.publish(ctx, holding);
+        self.integrate();
+        Ok(())
+    }
+}
+
+impl Pa10Sim {
+    /// The velocity-mode tick: read, publish, integrate.
+    fn step_velocity(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        let ports = self.ports;
+        let stale = ctx.is_stale(ports.command);
+        let mut holding = stale;
+        if stale {
+            self.v = [0.0; 7];
+        } else {
+            let admission = self.admit_velocity(ctx.read(ports.command));
+            if ctx.has_new(ports.command) {
+                match admission {
+                    Admission::Rejected => self.rejected += 1,
+                    Admission::Clamped => self.clamped += 1,
+                    Admission::Accepted => {}
+                }
+            }
+            holding = admission == Admission::Rejected;
+        }
+        self.publish(ctx, holding);
+        self.integrate_velocity();
+        Ok(())
+    }
+
+    fn publish(&self, ctx: &mut StepContext<'_>, holding: bool) {
+        let ports = self.ports;
         let pose = forward(&self.q);
         ctx.write(ports.measured, &self.q);
         ctx.write(ports.velocity, &self.v);
@@ -298,8 +391,6 @@ impl Component for Pa10Sim {
         ctx.write_bool(ports.holding, 0, holding);
         ctx.write_scalar(ports.rejected_commands, self.rejected as f64);
         ctx.write_scalar(ports.clamped_commands, self.clamped as f64);
-        self.integrate();
-        Ok(())
     }
 }
 

@@ -290,3 +290,37 @@ fn the_largest_accepted_params_run_with_finite_joints() {
     assert!(q.iter().all(|(_, q)| q.iter().all(|v| v.abs() <= 1e3)));
     assert_eq!(h.last("clamped_commands").unwrap(), Some(vec![1.0]));
 }
+
+#[test]
+fn in_velocity_mode_the_joints_integrate_the_command_within_the_speed_limits() {
+    let mut h = sim("command_mode = \"velocity\"");
+    let mut cmd = [0.0; 7];
+    cmd[0] = 0.5;
+    cmd[1] = -3.0; // beyond joint 2's 1 rad/s: clamped and counted
+    for k in 0..10 {
+        h.feed("command", at(k), &cmd).unwrap();
+    }
+    h.run_ticks(11).unwrap();
+    let q = h.last("measured").unwrap().unwrap();
+    let q0 = default_initial();
+    assert!((q[0] - (q0[0] + 10.0 * 0.5 * DT)).abs() < 1e-15);
+    assert!((q[1] - (q0[1] - 10.0 * 1.0 * DT)).abs() < 1e-15);
+    assert_eq!(q[2], q0[2]);
+    assert_eq!(h.last("clamped_commands").unwrap().unwrap()[0], 10.0);
+}
+
+#[test]
+fn in_velocity_mode_a_joint_stops_at_its_limit() {
+    let mut h = sim(&format!(
+        "command_mode = \"velocity\"\ninitial_rad = {:?}",
+        initial_with(3, JOINT_LIMITS_RAD[3] - 0.001)
+    ));
+    let mut cmd = [0.0; 7];
+    cmd[3] = 2.0;
+    for k in 0..5 {
+        h.feed("command", at(k), &cmd).unwrap();
+    }
+    h.run_ticks(6).unwrap();
+    assert_eq!(h.last("measured").unwrap().unwrap()[3], JOINT_LIMITS_RAD[3]);
+    assert_eq!(h.last("velocity").unwrap().unwrap()[3], 0.0);
+}
