@@ -57,6 +57,9 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<controller::impedance::Impedance>()?;
     reg.register::<controller::safety_monitor::SafetyMonitor>()?;
     reg.register::<estimator::biomimetic_density::BiomimeticDensity>()?;
+    reg.register::<ik::biomimetic_clik::BiomimeticClik>()?;
+    reg.register::<ik::classic_clik::ClassicClik>()?;
+    reg.register::<estimator::equivalent_points::EquivalentPoints>()?;
     Ok(())
 }
 

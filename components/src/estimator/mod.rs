@@ -6,6 +6,7 @@
 pub mod arm_angles_from_trackers;
 pub mod armax;
 pub mod biomimetic_density;
+pub mod equivalent_points;
 pub mod ft_torque;
 pub mod hand_position;
 pub mod muscle_torque;
