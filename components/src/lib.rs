@@ -60,6 +60,8 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<ik::biomimetic_clik::BiomimeticClik>()?;
     reg.register::<ik::classic_clik::ClassicClik>()?;
     reg.register::<estimator::equivalent_points::EquivalentPoints>()?;
+    reg.register::<sink::clik_scorer::ClikScorer>()?;
+    reg.register::<sink::joint_profiles::JointProfiles>()?;
     Ok(())
 }
 

@@ -1,8 +1,10 @@
 //! Sinks: components with no outputs that take signals out of a graph (files, displays).
 
+pub mod clik_scorer;
 pub mod csv_recorder;
 pub mod exo_plots;
 pub mod exo_scorer;
+pub mod joint_profiles;
 pub mod reach_plots;
 pub mod reach_scorer;
 pub mod robot_scorer;
