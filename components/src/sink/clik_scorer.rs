@@ -17,7 +17,7 @@ use table::{Method, Segment};
 pub mod table;
 
 /// Scores, at every tick (run it at the robots' rate) from `settle_s` after a segment (subject)
-/// begins, each robot's five measured joints against the human's true angles (degrees, the
+/// begins, each robot's five joints against the human's true angles (degrees, the
 /// difference wrapped into (−180°, 180°]), and each robot's wrist pose ([`pose`] of its measured
 /// joints) against the target (position error norm in mm, roll error in degrees, and the share of
 /// ticks within footnote 5's 1 mm per axis and 1°). The loops per pose are the CLIKs' own counts
@@ -27,7 +27,8 @@ pub mod table;
 /// segments pooled, then the ratio of the methods' loops.
 ///
 /// Ports (all inputs): `human` (f64 × 5, rad: the true angles), `target` (f64 × 4: m, m, m, rad),
-/// `biomimetic`, `classic` (f64 × 7, rad: the two PA-10s' `measured`), `biomimetic_stats`,
+/// `biomimetic`, `classic` (f64 × 5, rad: the two CLIKs' `joints`, or the first five of the
+/// PA-10s' `measured` through `math.select`), `biomimetic_stats`,
 /// `classic_stats` (f64 × 4: the CLIKs' `stats`), `segment` (f64 × 1, optional: e.g. the subject).
 ///
 /// Refused when the graph loads: `settle_s` not from 0 to a day, `max_segments` not 1 to
@@ -111,8 +112,8 @@ impl ComponentKind for ClikScorer {
         Ok(ClikScorerPorts {
             human: cx.input("human", 5, "the human's true q1…q5, rad"),
             target: cx.input("target", 4, "p_d: m, m, m, rad"),
-            biomimetic: cx.input("biomimetic", 7, "the biomimetic PA-10's joints, rad"),
-            classic: cx.input("classic", 7, "the classic PA-10's joints, rad"),
+            biomimetic: cx.input("biomimetic", 5, "the biomimetic robot's q1…q5, rad"),
+            classic: cx.input("classic", 5, "the classic robot's q1…q5, rad"),
             biomimetic_stats: cx.input("biomimetic_stats", 4, "the biomimetic CLIK's stats"),
             classic_stats: cx.input("classic_stats", 4, "the classic CLIK's stats"),
             segment: cx.optional_input("segment", 1, "the segment (subject) a tick belongs to"),

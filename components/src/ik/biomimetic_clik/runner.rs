@@ -43,6 +43,27 @@ pub struct ClikParams {
     /// The joints at start, rad: give the PA-10 driver the same (its `initial_rad`, joints 6 and 7
     /// at 0). Default [0, 0.6, 0, 1.4, 0].
     pub initial_rad: [f64; 5],
+    /// "per_tick" (default): one loop per tick, its q̇ sent to the robot — the loop runs in real
+    /// time through the robot's speed limits. "per_pose": on each new target the loop runs to
+    /// convergence at once (at most `max_loops_per_pose` loops, warm-started from the previous
+    /// solution: the paper's "loops to converge"), and the robot is sent velocities that track
+    /// the solution, (q_sol − q_sent)·`tracking_gain_per_s` within the speed limits.
+    pub mode: ClikMode,
+    /// per_pose: the most loops one pose may take (1 to 100 000). Default 1000.
+    pub max_loops_per_pose: u32,
+    /// per_pose: the robot's tracking gain, 1/s (positive, at most 0.9 × the rate). Default 50.
+    pub tracking_gain_per_s: f64,
+}
+
+/// How the loop meets the robot's rate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ClikMode {
+    /// One loop per tick.
+    #[default]
+    PerTick,
+    /// Every pose solved to convergence when it arrives.
+    PerPose,
 }
 
 impl Default for ClikParams {
@@ -64,6 +85,9 @@ impl Default for ClikParams {
             speed_limits_rad_s: speeds,
             limit_margin_rad: 0.02,
             initial_rad: [0.0, 0.6, 0.0, 1.4, 0.0],
+            mode: ClikMode::PerTick,
+            max_loops_per_pose: 1000,
+            tracking_gain_per_s: 50.0,
         }
     }
 }
@@ -115,6 +139,13 @@ impl ClikParams {
                 ));
             }
         }
+        if !(1..=100_000).contains(&self.max_loops_per_pose) {
+            return Err(BuildError::param(
+                "clik.max_loops_per_pose",
+                "must be from 1 to 100000",
+            ));
+        }
+        positive_at_most("clik.tracking_gain_per_s", self.tracking_gain_per_s, 0.9 * rate_hz)?;
         if !(self.limit_margin_rad >= 0.0 && self.limit_margin_rad <= 1.0) {
             return Err(BuildError::param(
                 "clik.limit_margin_rad",
@@ -185,6 +216,11 @@ pub struct ClikRunner {
     ports: ClikPorts,
     clik: Clik,
     q: Joints5,
+    /// per_pose: the joints sent to the robot so far (what its encoders read).
+    sent: Joints5,
+    mode: ClikMode,
+    max_loops: u32,
+    tracking_gain: f64,
     /// Loops since the current pose arrived, while it has not converged.
     pending: Option<u64>,
     poses: u64,
@@ -198,6 +234,10 @@ impl ClikRunner {
             ports,
             clik: Clik::new(p.settings(null_space_gain, rate_hz)),
             q: p.initial_rad,
+            sent: p.initial_rad,
+            mode: p.mode,
+            max_loops: p.max_loops_per_pose,
+            tracking_gain: p.tracking_gain_per_s,
             pending: None,
             poses: 0,
             converged_poses: 0,
@@ -205,8 +245,61 @@ impl ClikRunner {
         }
     }
 
-    /// One tick: one loop towards the newest target (none before the first), q integrated.
+    /// One tick: one loop (per_tick) or a pose solved and tracked (per_pose).
     pub fn step<O: Objective>(
+        &mut self,
+        ctx: &mut StepContext<'_>,
+        objective: &mut O,
+    ) -> Result<(), ComponentError> {
+        match self.mode {
+            ClikMode::PerTick => self.step_per_tick(ctx, objective),
+            ClikMode::PerPose => self.step_per_pose(ctx, objective),
+        }
+    }
+
+    /// per_pose: a new target is solved to convergence from the previous solution; the robot is
+    /// sent the velocity that tracks the solution.
+    fn step_per_pose<O: Objective>(
+        &mut self,
+        ctx: &mut StepContext<'_>,
+        objective: &mut O,
+    ) -> Result<(), ComponentError> {
+        let ports = self.ports;
+        if ctx.stamp(ports.target).is_some() {
+            let t = ctx.read(ports.target);
+            let target: Pose4 = [t[0], t[1], t[2], t[3]];
+            if ctx.has_new(ports.target) && target.iter().all(|v| v.is_finite()) {
+                self.poses += 1;
+                let sol = self.clik.solve(&self.q, &target, objective, self.max_loops);
+                self.q = sol.q;
+                if sol.converged {
+                    self.converged_poses += 1;
+                    self.loops += u64::from(sol.loops);
+                }
+            }
+            if let Some(l) = self.clik.velocity(&self.q, &target, objective) {
+                ctx.write(ports.error, &l.error);
+                ctx.write_bool(ports.converged, 0, l.converged);
+                let stats = [self.poses, self.converged_poses, self.loops].map(|v| v as f64);
+                ctx.write(ports.stats, &[stats[0], stats[1], stats[2], l.objective]);
+            }
+        }
+        let s = &self.clik.settings;
+        let mut velocity = [0.0; 7];
+        for i in 0..5 {
+            let v = (self.q[i] - self.sent[i]) * self.tracking_gain;
+            velocity[i] = v.clamp(-s.speed_limits_rad_s[i], s.speed_limits_rad_s[i]);
+        }
+        ctx.write(ports.velocity, &velocity);
+        ctx.write(ports.joints, &self.q);
+        for (q, v) in self.sent.iter_mut().zip(&velocity) {
+            *q += s.dt_s * v;
+        }
+        Ok(())
+    }
+
+    /// per_tick: one loop towards the newest target (none before the first), q integrated.
+    fn step_per_tick<O: Objective>(
         &mut self,
         ctx: &mut StepContext<'_>,
         objective: &mut O,
