@@ -62,6 +62,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<estimator::equivalent_points::EquivalentPoints>()?;
     reg.register::<sink::clik_scorer::ClikScorer>()?;
     reg.register::<sink::joint_profiles::JointProfiles>()?;
+    reg.register::<source::tree_inference_motion::TreeInferenceMotion>()?;
     Ok(())
 }
 

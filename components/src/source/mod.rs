@@ -5,3 +5,4 @@ pub mod exo_wearer;
 pub mod signal;
 pub mod simulated_arm_motion;
 pub mod simulated_arm_subject;
+pub mod tree_inference_motion;
