@@ -1,0 +1,112 @@
+//! The biomimetic inverse kinematics' graphs (issue 13) as the README runs them, shortened:
+//! `graphs/biomimetic_ik.toml` (the biomimetic CLIK's joints follow the human's, the classic one's do
+//! not, both reach every pose to 1 mm / 1°), `graphs/biomimetic_generate.toml` (the generated motion
+//! and its figure) and `graphs/biomimetic_ik_two_host.toml` (the same table over zenoh).
+
+mod zenoh_support;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use zenoh_support::*;
+
+/// `graph` from `graphs/` with its model path made absolute and its outputs put in `out`.
+fn relocate(graph: &str, out: &Path, port: Option<u16>) -> PathBuf {
+    let graphs = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
+    let text = std::fs::read_to_string(graphs.join(graph)).expect("the graph exists");
+    let stem = graph.trim_end_matches(".toml");
+    let mut text = text
+        .replace("model = \"models/", &format!("model = \"{}/models/", graphs.display()))
+        .replace(&format!("../out/{stem}"), &out.display().to_string());
+    if let Some(port) = port {
+        text = text.replace("127.0.0.1:7448", &format!("127.0.0.1:{port}"));
+    }
+    let path = out.join(graph);
+    std::fs::write(&path, text).expect("write the graph");
+    path
+}
+
+/// The table's row of `segment` and `method`, its numbers.
+fn row(table: &str, segment: &str, method: &str) -> Vec<f64> {
+    let prefix = format!("| {segment} | {method} |");
+    let line = table
+        .lines()
+        .find(|l| l.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("no row {prefix} in\n{table}"));
+    line[prefix.len()..]
+        .split('|')
+        .filter_map(|c| c.trim().trim_end_matches(" %").parse().ok())
+        .collect()
+}
+
+#[test]
+fn the_biomimetic_robot_follows_the_humans_joints_and_the_classic_one_does_not() {
+    let dir = test_dir("biomimetic-ik");
+    let graph = relocate("biomimetic_ik.toml", &dir, None);
+    let mut p = Proc::spawn(&["run", &graph.to_string_lossy(), "--duration", "12 s"]);
+    p.finish_ok(Duration::from_secs(300));
+    let table = std::fs::read_to_string(dir.join("table.md")).expect("the table");
+    let (bio, classic) = (row(&table, "1", "biomimetic"), row(&table, "1", "classic"));
+    // Columns: q1 … q5 RMS, mean, loops/pose, converged %, position RMS, roll RMS, within %.
+    assert!(bio[5] < 0.6 * classic[5], "mean RMS joint distance\n{table}");
+    for joint in [0, 1, 2, 4] {
+        assert!(bio[joint] < classic[joint], "q{}\n{table}", joint + 1);
+    }
+    // The elbow angle is fixed by the wrist's distance: the same for both.
+    assert!((bio[3] - classic[3]).abs() < 1.0, "{table}");
+    for r in [&bio, &classic] {
+        assert!(r[7] > 95.0, "poses converged\n{table}");
+        assert!(r[6] > 1.0 && r[6] < 100.0, "loops per pose\n{table}");
+    }
+    let svg = std::fs::read_to_string(dir.join("fig7_1.svg")).expect("Fig. 7");
+    assert!(svg.contains("<svg"));
+    let csv = std::fs::read_to_string(dir.join("fig7_1.csv")).unwrap();
+    assert!(csv.starts_with("time_s,human_q1_deg"));
+    assert!(csv.lines().count() > 600, "12 s at 60 Hz");
+}
+
+#[test]
+fn generation_by_tree_inference_drives_the_robot_and_draws_fig10() {
+    let dir = test_dir("biomimetic-generate");
+    let graph = relocate("biomimetic_generate.toml", &dir, None);
+    let mut p = Proc::spawn(&["run", &graph.to_string_lossy(), "--duration", "7 s"]);
+    p.finish_ok(Duration::from_secs(300));
+    let csv = std::fs::read_to_string(dir.join("fig10.csv")).expect("Fig. 10's data");
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 400);
+    // The root (q1 in the shipped model) ramps up over the first 6 s, monotonically.
+    let root: Vec<f64> = rows.iter().filter(|r| r[0] <= 6.0).map(|r| r[1]).collect();
+    assert!(root.windows(2).all(|w| w[1] >= w[0]), "the ramp rises");
+    // The PA-10 follows: within a few degrees at the end of the ramp.
+    let last = rows.iter().rfind(|r| r[0] <= 6.0).unwrap();
+    for j in 0..5 {
+        assert!((last[1 + j] - last[6 + j]).abs() < 10.0, "q{}: {last:?}", j + 1);
+    }
+    assert!(std::fs::read_to_string(dir.join("fig10.svg")).unwrap().contains("<svg"));
+}
+
+#[test]
+fn split_over_two_hosts_the_comparison_is_the_same() {
+    let dir = test_dir("biomimetic-ik-split");
+    let (one, split) = (dir.join("one"), dir.join("split"));
+    std::fs::create_dir_all(&one).unwrap();
+    std::fs::create_dir_all(&split).unwrap();
+    let single = relocate("biomimetic_ik.toml", &one, None);
+    let two = relocate("biomimetic_ik_two_host.toml", &split, Some(free_port()));
+    let (single, two) = (single.to_string_lossy().into_owned(), two.to_string_lossy().into_owned());
+    let mut p = Proc::spawn(&["run", &single, "--duration", "4 s"]);
+    p.finish_ok(Duration::from_secs(300));
+    let host = |name: &str| {
+        Proc::spawn(&["run", &two, "--host", name, "--duration", "4 s", "--start-timeout", "30 s"])
+    };
+    let mut robot = host("robot");
+    let mut trackers = host("trackers");
+    trackers.finish_ok(Duration::from_secs(300));
+    robot.finish_ok(Duration::from_secs(300));
+    let table = |d: &Path| std::fs::read_to_string(d.join("table.md")).expect("table");
+    assert_eq!(table(&split), table(&one));
+}
