@@ -221,6 +221,8 @@ pub struct ClikRunner {
     mode: ClikMode,
     max_loops: u32,
     tracking_gain: f64,
+    /// per_pose: the current solution's error, convergence and G.
+    solved: Option<(Pose4, bool, f64)>,
     /// Loops since the current pose arrived, while it has not converged.
     pending: Option<u64>,
     poses: u64,
@@ -239,6 +241,7 @@ impl ClikRunner {
             max_loops: p.max_loops_per_pose,
             tracking_gain: p.tracking_gain_per_s,
             pending: None,
+            solved: None,
             poses: 0,
             converged_poses: 0,
             loops: 0,
@@ -276,12 +279,16 @@ impl ClikRunner {
                     self.converged_poses += 1;
                     self.loops += u64::from(sol.loops);
                 }
+                // The solution holds until the next pose: its error and G are computed once.
+                if let Some(l) = self.clik.velocity(&self.q, &target, objective) {
+                    self.solved = Some((l.error, l.converged, l.objective));
+                }
             }
-            if let Some(l) = self.clik.velocity(&self.q, &target, objective) {
-                ctx.write(ports.error, &l.error);
-                ctx.write_bool(ports.converged, 0, l.converged);
+            if let Some((error, converged, objective)) = self.solved {
+                ctx.write(ports.error, &error);
+                ctx.write_bool(ports.converged, 0, converged);
                 let stats = [self.poses, self.converged_poses, self.loops].map(|v| v as f64);
-                ctx.write(ports.stats, &[stats[0], stats[1], stats[2], l.objective]);
+                ctx.write(ports.stats, &[stats[0], stats[1], stats[2], objective]);
             }
         }
         let s = &self.clik.settings;
