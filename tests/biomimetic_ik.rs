@@ -16,7 +16,10 @@ fn relocate(graph: &str, out: &Path, port: Option<u16>) -> PathBuf {
     let text = std::fs::read_to_string(graphs.join(graph)).expect("the graph exists");
     let stem = graph.trim_end_matches(".toml");
     let mut text = text
-        .replace("model = \"models/", &format!("model = \"{}/models/", graphs.display()))
+        .replace(
+            "model = \"models/",
+            &format!("model = \"{}/models/", graphs.display()),
+        )
         .replace(&format!("../out/{stem}"), &out.display().to_string());
     if let Some(port) = port {
         text = text.replace("127.0.0.1:7448", &format!("127.0.0.1:{port}"));
@@ -46,13 +49,23 @@ fn the_biomimetic_robot_follows_the_humans_joints_and_the_classic_one_does_not()
     // 2 s of the first subject, scored from 0.5 s (debug-mode time; the README's table is the whole
     // graph in release, seeds 1–4).
     let graph = graph.to_string_lossy().into_owned();
-    let args = ["run", &graph, "--duration", "2 s", "--set", "scorer.settle_s=0.5"];
+    let args = [
+        "run",
+        &graph,
+        "--duration",
+        "2 s",
+        "--set",
+        "scorer.settle_s=0.5",
+    ];
     let mut p = Proc::spawn(&args);
     p.finish_ok(Duration::from_secs(300));
     let table = std::fs::read_to_string(dir.join("table.md")).expect("the table");
     let (bio, classic) = (row(&table, "1", "biomimetic"), row(&table, "1", "classic"));
     // Columns: q1 … q5 RMS, mean, loops/pose, converged %, position RMS, roll RMS, within %.
-    assert!(bio[5] < 0.6 * classic[5], "mean RMS joint distance\n{table}");
+    assert!(
+        bio[5] < 0.6 * classic[5],
+        "mean RMS joint distance\n{table}"
+    );
     for joint in [0, 2, 4] {
         assert!(bio[joint] < classic[joint], "q{}\n{table}", joint + 1);
     }
@@ -89,9 +102,15 @@ fn generation_by_tree_inference_drives_the_robot_and_draws_fig10() {
     // The PA-10 follows: within a few degrees after the first second.
     let last = &rows[rows.len() - 1];
     for j in 0..5 {
-        assert!((last[1 + j] - last[6 + j]).abs() < 10.0, "q{}: {last:?}", j + 1);
+        assert!(
+            (last[1 + j] - last[6 + j]).abs() < 10.0,
+            "q{}: {last:?}",
+            j + 1
+        );
     }
-    assert!(std::fs::read_to_string(dir.join("fig10.svg")).unwrap().contains("<svg"));
+    assert!(std::fs::read_to_string(dir.join("fig10.svg"))
+        .unwrap()
+        .contains("<svg"));
 }
 
 #[test]
@@ -102,11 +121,23 @@ fn split_over_two_hosts_the_comparison_is_the_same() {
     std::fs::create_dir_all(&split).unwrap();
     let single = relocate("biomimetic_ik.toml", &one, None);
     let two = relocate("biomimetic_ik_two_host.toml", &split, Some(free_port()));
-    let (single, two) = (single.to_string_lossy().into_owned(), two.to_string_lossy().into_owned());
+    let (single, two) = (
+        single.to_string_lossy().into_owned(),
+        two.to_string_lossy().into_owned(),
+    );
     let mut p = Proc::spawn(&["run", &single, "--duration", "1.5 s"]);
     p.finish_ok(Duration::from_secs(300));
     let host = |name: &str| {
-        Proc::spawn(&["run", &two, "--host", name, "--duration", "1.5 s", "--start-timeout", "30 s"])
+        Proc::spawn(&[
+            "run",
+            &two,
+            "--host",
+            name,
+            "--duration",
+            "1.5 s",
+            "--start-timeout",
+            "30 s",
+        ])
     };
     let mut robot = host("robot");
     let mut trackers = host("trackers");

@@ -63,7 +63,11 @@ fn path(model: &BiomimeticModel) -> (Joints5, Vec<Pose4>) {
         let mut q = [0.0; 5];
         sample_pose(model, &mut rng, &mut q);
         let q = q.map(f64::to_radians);
-        if q.iter().zip(&JOINT_LIMITS_RAD).all(|(v, l)| v.abs() < l - 0.05) && q[3] > 0.3 {
+        if q.iter()
+            .zip(&JOINT_LIMITS_RAD)
+            .all(|(v, l)| v.abs() < l - 0.05)
+            && q[3] > 0.3
+        {
             keys.push(q);
         }
     }
@@ -78,7 +82,12 @@ fn path(model: &BiomimeticModel) -> (Joints5, Vec<Pose4>) {
     (keys[0], targets)
 }
 
-fn solve_path<O: Objective>(clik: &Clik, start: Joints5, targets: &[Pose4], o: &mut O) -> (u64, u64) {
+fn solve_path<O: Objective>(
+    clik: &Clik,
+    start: Joints5,
+    targets: &[Pose4],
+    o: &mut O,
+) -> (u64, u64) {
     let mut q = start;
     let (mut loops, mut converged) = (0, 0);
     for t in targets {

@@ -67,7 +67,12 @@ fn forearm() -> f64 {
 const MIN_SEGMENT_M: f64 = 1e-6;
 
 /// Eqs. 18–21 on T₁, T₂ for the robot's lengths; `None` for a zero-length segment.
-pub fn equivalent_points(t1: [f64; 3], t2: [f64; 3], r1: f64, r2: f64) -> Option<([f64; 3], [f64; 3])> {
+pub fn equivalent_points(
+    t1: [f64; 3],
+    t2: [f64; 3],
+    r1: f64,
+    r2: f64,
+) -> Option<([f64; 3], [f64; 3])> {
     let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let n1 = norm(t1);
     let fore = [t2[0] - t1[0], t2[1] - t1[1], t2[2] - t1[2]];
@@ -96,7 +101,10 @@ impl ComponentKind for EquivalentPoints {
             ("robot_forearm_m", p.robot_forearm_m),
         ] {
             if !(0.01..=10.0).contains(&v) {
-                return Err(BuildError::param(key, format!("must be from 0.01 to 10 m, not {v:?}")));
+                return Err(BuildError::param(
+                    key,
+                    format!("must be from 0.01 to 10 m, not {v:?}"),
+                ));
             }
         }
         Ok(EquivalentPointsPorts {
@@ -158,7 +166,11 @@ mod tests {
             (r, v[1].atan2(v[0]), (v[2] / r).acos())
         };
         let (_, phi1, th1) = sph(t1);
-        let e = [r1 * phi1.cos() * th1.sin(), r1 * phi1.sin() * th1.sin(), r1 * th1.cos()];
+        let e = [
+            r1 * phi1.cos() * th1.sin(),
+            r1 * phi1.sin() * th1.sin(),
+            r1 * th1.cos(),
+        ];
         let (_, phi2, th2) = sph([t2[0] - t1[0], t2[1] - t1[1], t2[2] - t1[2]]);
         [
             r2 * phi2.cos() * th2.sin() + e[0],
@@ -181,7 +193,13 @@ mod tests {
     fn a_human_pose_maps_to_the_point_the_robot_reaches_with_the_same_joints() {
         // The hypothesis of 3.2.1: same configuration, the robot's lengths.
         let q = [0.4, 0.9, -0.3, 1.2, 0.5];
-        let human = forward(&q, &ArmLengths { upper_arm_m: 0.31, forearm_m: 0.26 });
+        let human = forward(
+            &q,
+            &ArmLengths {
+                upper_arm_m: 0.31,
+                forearm_m: 0.26,
+            },
+        );
         let t1 = [human.elbow.x, human.elbow.y, human.elbow.z];
         let t2 = [human.wrist.x, human.wrist.y, human.wrist.z];
         let (_, w) = equivalent_points(t1, t2, UPPER_ARM_M, FOREARM_M).unwrap();
@@ -211,10 +229,11 @@ mod tests {
 
     #[test]
     fn lengths_out_of_range_are_refused() {
-        let err = Harness::from_toml::<EquivalentPoints>("robot_forearm_m = nan", Rate::hz(60).unwrap())
-            .err()
-            .unwrap()
-            .to_string();
+        let err =
+            Harness::from_toml::<EquivalentPoints>("robot_forearm_m = nan", Rate::hz(60).unwrap())
+                .err()
+                .unwrap()
+                .to_string();
         assert!(err.contains("robot_forearm_m"), "{err}");
     }
 }

@@ -54,7 +54,10 @@ impl ComponentKind for ClassicClik {
     const DOC: &'static str =
         "Classic CLIK of the PA-10's 5 joints: eq. 15 with manipulability and joint-limit avoidance in the null space.";
 
-    fn declare(p: &ClassicClikParams, cx: &mut DeclareContext<'_>) -> Result<ClikPorts, BuildError> {
+    fn declare(
+        p: &ClassicClikParams,
+        cx: &mut DeclareContext<'_>,
+    ) -> Result<ClikPorts, BuildError> {
         p.clik.check(p.null_space_gain, cx.rate().as_hz_f64())?;
         if !(p.joint_limit_weight >= 0.0 && p.joint_limit_weight <= 1e6) {
             return Err(BuildError::param(

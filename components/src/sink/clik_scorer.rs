@@ -96,7 +96,10 @@ impl ComponentKind for ClikScorer {
         cx: &mut DeclareContext<'_>,
     ) -> Result<ClikScorerPorts, BuildError> {
         if !(p.settle_s >= 0.0 && p.settle_s <= 86_400.0) {
-            return Err(BuildError::param("settle_s", "must be from 0 to 86400 s (a day)"));
+            return Err(BuildError::param(
+                "settle_s",
+                "must be from 0 to 86400 s (a day)",
+            ));
         }
         if !(1..=MAX_SEGMENTS).contains(&p.max_segments) {
             return Err(BuildError::param(
@@ -106,7 +109,10 @@ impl ComponentKind for ClikScorer {
         }
         if let Some(t) = &p.table_path {
             if cx.resolve_output("table_path", t)?.is_dir() {
-                return Err(BuildError::param("table_path", "is a directory; name a file in it"));
+                return Err(BuildError::param(
+                    "table_path",
+                    "is a directory; name a file in it",
+                ));
             }
         }
         Ok(ClikScorerPorts {
@@ -120,7 +126,11 @@ impl ComponentKind for ClikScorer {
         })
     }
 
-    fn build(p: &ClikScorerParams, ports: ClikScorerPorts, env: &BuildEnv) -> Result<Self, BuildError> {
+    fn build(
+        p: &ClikScorerParams,
+        ports: ClikScorerPorts,
+        env: &BuildEnv,
+    ) -> Result<Self, BuildError> {
         Ok(ClikScorer {
             ports,
             settle_s: p.settle_s,
@@ -136,7 +146,14 @@ impl ComponentKind for ClikScorer {
 impl Component for ClikScorer {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
         let p = self.ports;
-        let needed = [p.human, p.target, p.biomimetic, p.classic, p.biomimetic_stats, p.classic_stats];
+        let needed = [
+            p.human,
+            p.target,
+            p.biomimetic,
+            p.classic,
+            p.biomimetic_stats,
+            p.classic_stats,
+        ];
         if needed.iter().any(|&i| ctx.stamp(i).is_none()) {
             return Ok(());
         }
@@ -176,7 +193,12 @@ impl Component for ClikScorer {
         let human = five(ctx.read(p.human));
         let t = ctx.read(p.target);
         let target = [t[0], t[1], t[2], t[3]];
-        segment.score(Method::Biomimetic, &human, &five(ctx.read(p.biomimetic)), &target);
+        segment.score(
+            Method::Biomimetic,
+            &human,
+            &five(ctx.read(p.biomimetic)),
+            &target,
+        );
         segment.score(Method::Classic, &human, &five(ctx.read(p.classic)), &target);
         Ok(())
     }

@@ -81,17 +81,32 @@ fn max_samples() -> usize {
 impl JointProfilesParams {
     fn check(&self, cx: &DeclareContext<'_>) -> Result<(), BuildError> {
         let name_ok = (1..=64).contains(&self.name.len())
-            && self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            && self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
         if !name_ok {
-            return Err(BuildError::param("name", "must be 1 to 64 letters, digits, `_` or `-`"));
+            return Err(BuildError::param(
+                "name",
+                "must be 1 to 64 letters, digits, `_` or `-`",
+            ));
         }
         if !(1..=3).contains(&self.labels.len())
-            || self.labels.iter().any(|l| !(1..=32).contains(&l.chars().count()))
+            || self
+                .labels
+                .iter()
+                .any(|l| !(1..=32).contains(&l.chars().count()))
         {
-            return Err(BuildError::param("labels", "must name 1 to 3 series, each 1 to 32 characters"));
+            return Err(BuildError::param(
+                "labels",
+                "must name 1 to 3 series, each 1 to 32 characters",
+            ));
         }
         if !(self.every_s > 0.0 && self.every_s <= 86_400.0) {
-            return Err(BuildError::param("every_s", "must be positive and at most 86400 s (a day)"));
+            return Err(BuildError::param(
+                "every_s",
+                "must be positive and at most 86400 s (a day)",
+            ));
         }
         if self.max_samples > MAX_SAMPLES {
             return Err(BuildError::param(
@@ -101,7 +116,10 @@ impl JointProfilesParams {
         }
         let dir = cx.resolve_output("dir", &self.dir)?;
         if dir.exists() && !dir.is_dir() {
-            return Err(BuildError::param("dir", format!("`{}` is a file; name a directory", dir.display())));
+            return Err(BuildError::param(
+                "dir",
+                format!("`{}` is a file; name a directory", dir.display()),
+            ));
         }
         cx.resolve_output("dir", &self.dir.join(format!("{}.svg", self.name)))?;
         Ok(())
@@ -182,10 +200,16 @@ impl Component for JointProfiles {
 
     fn stop(&mut self) -> Result<(), ComponentError> {
         if self.dropped > 0 {
-            tracing::warn!("sink.joint_profiles: {} samples beyond max_samples were not kept", self.dropped);
+            tracing::warn!(
+                "sink.joint_profiles: {} samples beyond max_samples were not kept",
+                self.dropped
+            );
         }
         self.write().map_err(|e| {
-            ComponentError::failed(format!("writing the figures in `{}`: {e}", self.dir.display()))
+            ComponentError::failed(format!(
+                "writing the figures in `{}`: {e}",
+                self.dir.display()
+            ))
         })
     }
 }
@@ -196,7 +220,10 @@ impl JointProfiles {
         let mut start = 0;
         while start < self.samples.len() {
             let seg = self.samples[start].segment;
-            let len = self.samples[start..].iter().take_while(|s| s.segment == seg).count();
+            let len = self.samples[start..]
+                .iter()
+                .take_while(|s| s.segment == seg)
+                .count();
             let part = &self.samples[start..start + len];
             let stem = if seg == i64::MIN {
                 self.name.clone()
@@ -205,7 +232,10 @@ impl JointProfiles {
             };
             let title = format!("{} — {}", stem, self.labels.join(", "));
             let write = |ext: &str, text: &str| {
-                crate::shared::files::write_atomically(&self.dir.join(format!("{stem}.{ext}")), text.as_bytes())
+                crate::shared::files::write_atomically(
+                    &self.dir.join(format!("{stem}.{ext}")),
+                    text.as_bytes(),
+                )
             };
             write("svg", &figure::svg(&title, &self.labels, part)?)?;
             write("csv", &figure::csv(&self.labels, part))?;
@@ -232,8 +262,10 @@ mod tests {
         for k in 0..4u64 {
             let t = rate.tick_time(k);
             h.feed("first", t, &[0.1 * k as f64; 5]).unwrap();
-            h.feed("second", t, &[std::f64::consts::FRAC_PI_2; 5]).unwrap();
-            h.feed("segment", t, &[if k < 2 { 1.0 } else { 2.0 }]).unwrap();
+            h.feed("second", t, &[std::f64::consts::FRAC_PI_2; 5])
+                .unwrap();
+            h.feed("segment", t, &[if k < 2 { 1.0 } else { 2.0 }])
+                .unwrap();
         }
         h.run_ticks(4).unwrap();
         h.finish().unwrap();
@@ -242,17 +274,22 @@ mod tests {
         assert_eq!(rows.len(), 3, "{csv}");
         assert!(rows[0].starts_with("time_s,human_q1_deg"));
         let second: Vec<f64> = rows[1].split(',').map(|v| v.parse().unwrap()).collect();
-        assert!((second[1] - 0.2f64.to_degrees()).abs() < 1e-12 && (second[6] - 90.0).abs() < 1e-12);
-        assert!(std::fs::read_to_string(dir.path().join("figs/fig7_1.svg")).unwrap().contains("<svg"));
+        assert!(
+            (second[1] - 0.2f64.to_degrees()).abs() < 1e-12 && (second[6] - 90.0).abs() < 1e-12
+        );
+        assert!(std::fs::read_to_string(dir.path().join("figs/fig7_1.svg"))
+            .unwrap()
+            .contains("<svg"));
         let _ = Time::ZERO;
     }
 
     #[test]
     fn labels_that_do_not_fit_are_refused() {
-        let err = Harness::from_toml::<JointProfiles>("dir = \"x\"\nlabels = []", Rate::hz(60).unwrap())
-            .err()
-            .unwrap()
-            .to_string();
+        let err =
+            Harness::from_toml::<JointProfiles>("dir = \"x\"\nlabels = []", Rate::hz(60).unwrap())
+                .err()
+                .unwrap()
+                .to_string();
         assert!(err.contains("labels"), "{err}");
     }
 }

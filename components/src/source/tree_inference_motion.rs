@@ -100,7 +100,11 @@ impl ComponentKind for TreeInferenceMotion {
         }
         Ok(TreeInferenceMotionPorts {
             joints: cx.output("joints", 5, "generated q1…q5, rad"),
-            command: cx.output("command", 7, "PA-10 position command (joints 6, 7 at 0), rad"),
+            command: cx.output(
+                "command",
+                7,
+                "PA-10 position command (joints 6, 7 at 0), rad",
+            ),
             log_density: cx.output("log_density", 1, "ln p(q) of eq. 6"),
         })
     }
@@ -115,7 +119,11 @@ impl ComponentKind for TreeInferenceMotion {
         if model.len() != 5 {
             return Err(BuildError::param(
                 "model",
-                format!("`{}` has {} joints; the arm has five", path.display(), model.len()),
+                format!(
+                    "`{}` has {} joints; the arm has five",
+                    path.display(),
+                    model.len()
+                ),
             ));
         }
         let root = model.tree().root();

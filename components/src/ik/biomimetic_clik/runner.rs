@@ -130,7 +130,11 @@ impl ClikParams {
             let limit = self.joint_limits_rad[i];
             positive_at_most(&format!("clik.joint_limits_rad[{i}]"), limit, MAX_LIMIT_RAD)?;
             let speed = self.speed_limits_rad_s[i];
-            positive_at_most(&format!("clik.speed_limits_rad_s[{i}]"), speed, MAX_SPEED_RAD_S)?;
+            positive_at_most(
+                &format!("clik.speed_limits_rad_s[{i}]"),
+                speed,
+                MAX_SPEED_RAD_S,
+            )?;
             let q = self.initial_rad[i];
             if !(q.abs() <= limit) {
                 return Err(BuildError::param(
@@ -145,7 +149,11 @@ impl ClikParams {
                 "must be from 1 to 100000",
             ));
         }
-        positive_at_most("clik.tracking_gain_per_s", self.tracking_gain_per_s, 0.9 * rate_hz)?;
+        positive_at_most(
+            "clik.tracking_gain_per_s",
+            self.tracking_gain_per_s,
+            0.9 * rate_hz,
+        )?;
         if !(self.limit_margin_rad >= 0.0 && self.limit_margin_rad <= 1.0) {
             return Err(BuildError::param(
                 "clik.limit_margin_rad",

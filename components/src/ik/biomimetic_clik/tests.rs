@@ -50,23 +50,42 @@ fn the_classic_loop_reaches_a_held_target_and_counts_its_loops() {
 
 #[test]
 fn before_any_target_it_sends_zero_velocity_from_its_initial_joints() {
-    let mut h = Harness::from_toml::<ClassicClik>("clik = { initial_rad = [0.1, 0.5, 0.0, 1.0, 0.0] }", rate()).unwrap();
+    let mut h = Harness::from_toml::<ClassicClik>(
+        "clik = { initial_rad = [0.1, 0.5, 0.0, 1.0, 0.0] }",
+        rate(),
+    )
+    .unwrap();
     h.run_ticks(3).unwrap();
     assert_eq!(h.last("velocity").unwrap().unwrap(), vec![0.0; 7]);
-    assert_eq!(h.last("joints").unwrap().unwrap(), vec![0.1, 0.5, 0.0, 1.0, 0.0]);
+    assert_eq!(
+        h.last("joints").unwrap().unwrap(),
+        vec![0.1, 0.5, 0.0, 1.0, 0.0]
+    );
 }
 
 #[test]
 fn params_that_cannot_work_are_refused_at_their_key() {
     for (params, key) in [
-        ("clik = { gains_per_s = [250.0, 250.0, 600.0, 250.0] }", "clik.gains_per_s[2]"),
+        (
+            "clik = { gains_per_s = [250.0, 250.0, 600.0, 250.0] }",
+            "clik.gains_per_s[2]",
+        ),
         ("clik = { tolerance_mm = 0.0 }", "clik.tolerance_mm"),
         ("null_space_gain = -1.0", "null_space_gain"),
-        ("clik = { initial_rad = [0.0, 2.0, 0.0, 0.0, 0.0] }", "clik.initial_rad[1]"),
-        ("clik = { speed_limits_rad_s = [1.0, 1.0, nan, 1.0, 1.0] }", "clik.speed_limits_rad_s[2]"),
+        (
+            "clik = { initial_rad = [0.0, 2.0, 0.0, 0.0, 0.0] }",
+            "clik.initial_rad[1]",
+        ),
+        (
+            "clik = { speed_limits_rad_s = [1.0, 1.0, nan, 1.0, 1.0] }",
+            "clik.speed_limits_rad_s[2]",
+        ),
         ("joint_limit_weight = inf", "joint_limit_weight"),
     ] {
-        let err = Harness::from_toml::<ClassicClik>(params, rate()).err().unwrap().to_string();
+        let err = Harness::from_toml::<ClassicClik>(params, rate())
+            .err()
+            .unwrap()
+            .to_string();
         assert!(err.contains(key), "{params}: {err}");
     }
 }

@@ -61,7 +61,11 @@ fn human_poses(n: usize, seed: u64) -> Vec<Joints5> {
         let mut q = [0.0; 5];
         sample_pose(&m, &mut rng, &mut q);
         let q = q.map(f64::to_radians);
-        if q.iter().zip(&JOINT_LIMITS_RAD).all(|(v, l)| v.abs() < l - 0.05) && q[3] > 0.3 {
+        if q.iter()
+            .zip(&JOINT_LIMITS_RAD)
+            .all(|(v, l)| v.abs() < l - 0.05)
+            && q[3] > 0.3
+        {
             out.push(q);
         }
     }
@@ -103,7 +107,10 @@ fn the_null_space_term_moves_no_task_coordinate() {
         let step = clik.velocity(&q, &pose(&q), &mut bio).unwrap();
         let (_, j) = pose_and_jacobian(&q);
         let n = Vector5::from(step.null_space);
-        assert!(norm(&step.null_space) > 1e-6, "a null-space motion to test: {q:?}");
+        assert!(
+            norm(&step.null_space) > 1e-6,
+            "a null-space motion to test: {q:?}"
+        );
         let task = j * n;
         assert!(
             task.norm() <= 1e-14 * n.norm().max(1.0),
@@ -125,8 +132,8 @@ fn the_biomimetic_objectives_gradients_match_central_differences() {
                 qp[i] += h;
                 qm[i] -= h;
                 let mut scratch = [0.0; 5];
-                let fd = (bio.evaluate(&qp, &mut scratch) - bio.evaluate(&qm, &mut scratch))
-                    / (2.0 * h);
+                let fd =
+                    (bio.evaluate(&qp, &mut scratch) - bio.evaluate(&qm, &mut scratch)) / (2.0 * h);
                 assert!(
                     (grad[i] - fd).abs() <= 1e-5 * fd.abs().max(1e-3),
                     "{scalar:?} {q:?} joint {i}: {} vs {fd}",
@@ -150,7 +157,11 @@ fn the_classic_objectives_gradient_matches_central_differences() {
             qm[i] -= h;
             let mut s = [0.0; 5];
             let fd = (cla.evaluate(&qp, &mut s) - cla.evaluate(&qm, &mut s)) / (2.0 * h);
-            assert!((grad[i] - fd).abs() <= 1e-6, "{q:?} joint {i}: {} vs {fd}", grad[i]);
+            assert!(
+                (grad[i] - fd).abs() <= 1e-6,
+                "{q:?} joint {i}: {} vs {fd}",
+                grad[i]
+            );
         }
     }
 }
@@ -178,7 +189,10 @@ fn holding_a_pose_the_biomimetic_loop_climbs_the_log_density_and_keeps_the_pose(
     assert!(g1 > g0 + 5.0, "ln p {g0} → {g1}");
     let step = clik.velocity(&q, &target, &mut bio).unwrap();
     assert!(step.converged, "{:?}", step.error);
-    assert!(norm(&[q[2] - q0[2]]) > 0.1, "the configuration moved: {q:?}");
+    assert!(
+        norm(&[q[2] - q0[2]]) > 0.1,
+        "the configuration moved: {q:?}"
+    );
 }
 
 #[test]
@@ -208,7 +222,9 @@ fn speed_and_angle_limits_hold() {
     // A joint at its limit (less the margin) is not driven past it.
     let mut at = q;
     at[1] = JOINT_LIMITS_RAD[1] - s.limit_margin_rad;
-    let step = clik.velocity(&at, &[0.9, 0.0, 0.3, 0.0], &mut NoObjective).unwrap();
+    let step = clik
+        .velocity(&at, &[0.9, 0.0, 0.3, 0.0], &mut NoObjective)
+        .unwrap();
     assert!(at[1] + s.dt_s * step.velocity[1] <= at[1] + 1e-15);
 }
 
@@ -216,6 +232,10 @@ fn speed_and_angle_limits_hold() {
 fn non_finite_input_gives_no_loop() {
     let clik = Clik::new(settings());
     let q = [0.3, 0.8, 0.2, 1.0, 0.1];
-    assert!(clik.velocity(&q, &[f64::NAN, 0.0, 0.0, 0.0], &mut NoObjective).is_none());
-    assert!(clik.velocity(&[f64::INFINITY; 5], &pose(&q), &mut NoObjective).is_none());
+    assert!(clik
+        .velocity(&q, &[f64::NAN, 0.0, 0.0, 0.0], &mut NoObjective)
+        .is_none());
+    assert!(clik
+        .velocity(&[f64::INFINITY; 5], &pose(&q), &mut NoObjective)
+        .is_none());
 }

@@ -17,7 +17,10 @@ fn the_wrist_is_the_reference_flange_less_the_hand_link() {
         for (k, pk) in p.iter().take(3).enumerate() {
             // The flange is 0.07 m along z₇ (the third column of T) beyond the wrist centre.
             let wrist = c.t[k][3] - 0.07 * c.t[k][2] - if k == 2 { SHOULDER_Z_M } else { 0.0 };
-            assert!((pk - wrist).abs() < 1e-12, "config {n} axis {k}: {pk} vs {wrist}");
+            assert!(
+                (pk - wrist).abs() < 1e-12,
+                "config {n} axis {k}: {pk} vs {wrist}"
+            );
         }
     }
 }
@@ -32,7 +35,10 @@ fn the_position_rows_are_the_reference_jacobian_moved_to_the_wrist() {
             let w = Vector3::new(c.j[3][i], c.j[4][i], c.j[5][i]);
             let at_wrist = v - w.cross(&arm);
             for r in 0..3 {
-                assert!((j[(r, i)] - at_wrist[r]).abs() < 1e-12, "config {n} ({r}, {i})");
+                assert!(
+                    (j[(r, i)] - at_wrist[r]).abs() < 1e-12,
+                    "config {n} ({r}, {i})"
+                );
             }
         }
     }
@@ -55,7 +61,11 @@ fn the_jacobian_matches_central_differences() {
             let (pp, pm) = (pose(&qp), pose(&qm));
             for r in 0..4 {
                 let fd = (pp[r] - pm[r]) / (2.0 * h);
-                assert!((j[(r, i)] - fd).abs() < 1e-8, "{q:?} ({r}, {i}): {} vs {fd}", j[(r, i)]);
+                assert!(
+                    (j[(r, i)] - fd).abs() < 1e-8,
+                    "{q:?} ({r}, {i}): {} vs {fd}",
+                    j[(r, i)]
+                );
             }
         }
     }

@@ -93,15 +93,24 @@ pub struct Row {
 pub fn row(segments: &[Segment], method: usize) -> Row {
     let ticks: u64 = segments.iter().map(|s| s.ticks).sum();
     let n = (ticks as f64).max(1.0);
-    let sum = |f: &dyn Fn(&Sums) -> f64| segments.iter().map(|s| f(&s.methods[method])).sum::<f64>();
+    let sum =
+        |f: &dyn Fn(&Sums) -> f64| segments.iter().map(|s| f(&s.methods[method])).sum::<f64>();
     let joint_rms_deg = [0, 1, 2, 3, 4].map(|j| (sum(&|m| m.joint_sq[j]) / n).sqrt());
     let d = |k: usize| sum(&|m| m.stats_now[k] - m.stats_start[k]);
     let (poses, converged, loops) = (d(0), d(1), d(2));
     Row {
         joint_rms_deg,
         mean_rms_deg: joint_rms_deg.iter().sum::<f64>() / 5.0,
-        loops_per_pose: if converged > 0.0 { loops / converged } else { f64::NAN },
-        converged: if poses > 0.0 { converged / poses } else { f64::NAN },
+        loops_per_pose: if converged > 0.0 {
+            loops / converged
+        } else {
+            f64::NAN
+        },
+        converged: if poses > 0.0 {
+            converged / poses
+        } else {
+            f64::NAN
+        },
         position_rms_mm: (sum(&|m| m.position_sq) / n).sqrt(),
         roll_rms_deg: (sum(&|m| m.roll_sq) / n).sqrt(),
         within: sum(&|m| m.within as f64) / n,
@@ -134,7 +143,12 @@ pub fn render(segments: &[Segment]) -> String {
     );
     for s in segments {
         for m in 0..2 {
-            push_row(&mut t, &s.id.to_string(), m, &row(std::slice::from_ref(s), m));
+            push_row(
+                &mut t,
+                &s.id.to_string(),
+                m,
+                &row(std::slice::from_ref(s), m),
+            );
         }
     }
     let (b, c) = (row(segments, 0), row(segments, 1));

@@ -27,7 +27,10 @@ fn the_rms_distances_loops_and_pose_errors_are_the_ticks_known_values() {
     // Both robots miss the target (the wrong joints move the wrist).
     assert!(b.position_rms_mm > 1.0 && c.position_rms_mm > 10.0);
     let text = render(&[s]);
-    assert!(text.contains("| 1 | biomimetic | 0.0 | 0.0 | 2.0 |"), "{text}");
+    assert!(
+        text.contains("| 1 | biomimetic | 0.0 | 0.0 | 2.0 |"),
+        "{text}"
+    );
     assert!(text.contains("biomimetic / classic: 1.000"), "{text}");
 }
 

@@ -34,7 +34,11 @@ fn range_of(values: impl Iterator<Item = f64>) -> Range<f64> {
 }
 
 /// The SVG of `samples` (one segment's), `labels` naming the series drawn.
-pub fn svg(title: &str, labels: &[String], samples: &[Sample]) -> Result<String, Box<dyn std::error::Error>> {
+pub fn svg(
+    title: &str,
+    labels: &[String],
+    samples: &[Sample],
+) -> Result<String, Box<dyn std::error::Error>> {
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, (900, 1100)).into_drawing_area();
@@ -57,7 +61,9 @@ fn draw_joint(
     let n = labels.len();
     let t0 = samples.first().map_or(0.0, |s| s.t);
     let t1 = samples.last().map_or(0.1, |s| s.t).max(t0 + 0.1);
-    let values = samples.iter().flat_map(|s| (0..n).map(move |k| s.series[k][j].to_degrees()));
+    let values = samples
+        .iter()
+        .flat_map(|s| (0..n).map(move |k| s.series[k][j].to_degrees()));
     let mut chart = ChartBuilder::on(area)
         .margin(6)
         .x_label_area_size(26)

@@ -57,10 +57,16 @@ impl Conditional {
         for k in 0..self.n {
             let d = x - self.means[k];
             terms[k] = self.weights[k].ln()
-                - 0.5 * ((std::f64::consts::TAU * self.variances[k]).ln() + d * d / self.variances[k]);
+                - 0.5
+                    * ((std::f64::consts::TAU * self.variances[k]).ln()
+                        + d * d / self.variances[k]);
             max = max.max(terms[k]);
         }
-        max + terms[..self.n].iter().map(|t| (t - max).exp()).sum::<f64>().ln()
+        max + terms[..self.n]
+            .iter()
+            .map(|t| (t - max).exp())
+            .sum::<f64>()
+            .ln()
     }
 
     /// The mean Σ wₖ mₖ.
@@ -76,7 +82,8 @@ impl Conditional {
             let mut max = f64::NEG_INFINITY;
             for k in 0..self.n {
                 let d = x - self.means[k];
-                r[k] = self.weights[k].ln() - 0.5 * (self.variances[k].ln() + d * d / self.variances[k]);
+                r[k] = self.weights[k].ln()
+                    - 0.5 * (self.variances[k].ln() + d * d / self.variances[k]);
                 max = max.max(r[k]);
             }
             let (mut num, mut den) = (0.0, 0.0);
@@ -112,18 +119,26 @@ pub fn infer(model: &BiomimeticModel, q: &mut [f64]) {
 /// The `p` quantile of a 1-D mixture (0 < p < 1), by the cumulative trapezoid over ±6 σ of every
 /// component (4000 intervals).
 pub fn quantile(m: &Gmm<1>, p: f64) -> f64 {
-    let (lo, hi) = m.components().iter().fold((f64::MAX, f64::MIN), |(lo, hi), g| {
-        let (mu, s) = (g.mean()[0], g.covariance()[0][0].sqrt());
-        (lo.min(mu - 6.0 * s), hi.max(mu + 6.0 * s))
-    });
+    let (lo, hi) = m
+        .components()
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), g| {
+            let (mu, s) = (g.mean()[0], g.covariance()[0][0].sqrt());
+            (lo.min(mu - 6.0 * s), hi.max(mu + 6.0 * s))
+        });
     const N: usize = 4000;
     let h = (hi - lo) / N as f64;
     let total: f64 = (0..N)
-        .map(|k| 0.5 * h * (m.density(&[lo + k as f64 * h]) + m.density(&[lo + (k + 1) as f64 * h])))
+        .map(|k| {
+            0.5 * h * (m.density(&[lo + k as f64 * h]) + m.density(&[lo + (k + 1) as f64 * h]))
+        })
         .sum();
     let mut cum = 0.0;
     for k in 0..N {
-        let (a, b) = (m.density(&[lo + k as f64 * h]), m.density(&[lo + (k + 1) as f64 * h]));
+        let (a, b) = (
+            m.density(&[lo + k as f64 * h]),
+            m.density(&[lo + (k + 1) as f64 * h]),
+        );
         let step = 0.5 * h * (a + b) / total;
         if cum + step >= p {
             return lo + (k as f64 + (p - cum) / step.max(f64::MIN_POSITIVE)) * h;

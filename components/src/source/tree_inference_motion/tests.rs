@@ -27,8 +27,18 @@ fn run(seconds: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
     env.base_dir = dir.path().to_path_buf();
     let mut h = Harness::from_toml_in::<TreeInferenceMotion>("model = \"arm.toml\"", env).unwrap();
     h.run_ticks(60 * seconds).unwrap();
-    let q = h.output("joints").unwrap().into_iter().map(|(_, v)| v).collect();
-    let ld = h.output("log_density").unwrap().into_iter().map(|(_, v)| v[0]).collect();
+    let q = h
+        .output("joints")
+        .unwrap()
+        .into_iter()
+        .map(|(_, v)| v)
+        .collect();
+    let ld = h
+        .output("log_density")
+        .unwrap()
+        .into_iter()
+        .map(|(_, v)| v[0])
+        .collect();
     (q, ld)
 }
 
@@ -48,7 +58,10 @@ fn generated_poses_stay_inside_the_training_distributions_support() {
     let p1 = drawn[40];
     let (_, ld) = run(12);
     let lowest = ld.iter().cloned().fold(f64::INFINITY, f64::min);
-    assert!(lowest > p1, "lowest generated ln p {lowest} vs the model's 1st percentile {p1}");
+    assert!(
+        lowest > p1,
+        "lowest generated ln p {lowest} vs the model's 1st percentile {p1}"
+    );
 }
 
 #[test]
@@ -60,7 +73,10 @@ fn the_root_ramps_between_its_quantiles_and_the_others_are_conditional_modes() {
     let (q, _) = run(7);
     let deg = |v: f64| v.to_degrees();
     assert!((deg(q[0][root]) - lo).abs() < 1e-9);
-    assert!((deg(q[6 * 60][root]) - hi).abs() < 1e-9, "after one 6 s ramp");
+    assert!(
+        (deg(q[6 * 60][root]) - hi).abs() < 1e-9,
+        "after one 6 s ramp"
+    );
     let last = &q[q.len() - 1];
     let tree = m.tree();
     for i in 0..5 {
@@ -68,14 +84,19 @@ fn the_root_ramps_between_its_quantiles_and_the_others_are_conditional_modes() {
             let c = conditional(pair, deg(last[p]));
             let x = deg(last[i]);
             let h = 1e-3;
-            assert!(c.log_density(x) >= c.log_density(x + h) && c.log_density(x) >= c.log_density(x - h), "joint {i} at a mode");
+            assert!(
+                c.log_density(x) >= c.log_density(x + h)
+                    && c.log_density(x) >= c.log_density(x - h),
+                "joint {i} at a mode"
+            );
         }
     }
 }
 
 #[test]
 fn the_quantile_inverts_a_single_gaussians_cdf() {
-    let g = crate::shared::bayes::gmm::Gmm::<1>::from_parameters(vec![1.0], &[[10.0]], &[[[4.0]]]).unwrap();
+    let g = crate::shared::bayes::gmm::Gmm::<1>::from_parameters(vec![1.0], &[[10.0]], &[[[4.0]]])
+        .unwrap();
     // Φ⁻¹(0.975) = 1.959964: 10 + 2 × 1.959964.
     assert!((quantile(&g, 0.975) - 13.919928).abs() < 1e-3);
     assert!((quantile(&g, 0.5) - 10.0).abs() < 1e-3);
