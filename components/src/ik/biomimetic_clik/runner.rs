@@ -113,7 +113,7 @@ impl ClikParams {
         for (i, k) in self.gains_per_s.iter().enumerate() {
             positive_at_most(&format!("clik.gains_per_s[{i}]"), *k, 0.9 * rate_hz)?;
         }
-        if !(null_space_gain >= 0.0 && null_space_gain <= 1e6) {
+        if !(0.0..=1e6).contains(&null_space_gain) {
             return Err(BuildError::param(
                 "null_space_gain",
                 format!("must be from 0 to 1e6, not {null_space_gain:?}"),
@@ -136,7 +136,7 @@ impl ClikParams {
                 MAX_SPEED_RAD_S,
             )?;
             let q = self.initial_rad[i];
-            if !(q.abs() <= limit) {
+            if q.is_nan() || q.abs() > limit {
                 return Err(BuildError::param(
                     &format!("clik.initial_rad[{i}]"),
                     format!("joint {} is {q:?} rad, outside its limit ±{limit}", i + 1),
@@ -301,9 +301,9 @@ impl ClikRunner {
         }
         let s = &self.clik.settings;
         let mut velocity = [0.0; 7];
-        for i in 0..5 {
+        for (i, out) in velocity.iter_mut().take(5).enumerate() {
             let v = (self.q[i] - self.sent[i]) * self.tracking_gain;
-            velocity[i] = v.clamp(-s.speed_limits_rad_s[i], s.speed_limits_rad_s[i]);
+            *out = v.clamp(-s.speed_limits_rad_s[i], s.speed_limits_rad_s[i]);
         }
         ctx.write(ports.velocity, &velocity);
         ctx.write(ports.joints, &self.q);

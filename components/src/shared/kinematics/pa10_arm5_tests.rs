@@ -84,8 +84,8 @@ fn robot_and_human_arms_agree_at_equal_joint_angles() {
     ] {
         let human = human_arm5::forward(&q, &l);
         let p = pose(&q);
-        for k in 0..3 {
-            assert!((p[k] - human.wrist[k]).abs() < 1e-12, "{q:?} axis {k}");
+        for (k, pk) in p.iter().take(3).enumerate() {
+            assert!((pk - human.wrist[k]).abs() < 1e-12, "{q:?} axis {k}");
         }
         let phi = human_arm5::roll(&human.forearm);
         assert!((p[3] - phi).abs() < 1e-12, "{q:?}: roll {} vs {phi}", p[3]);

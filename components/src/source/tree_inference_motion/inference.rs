@@ -50,17 +50,14 @@ pub fn conditional(pair: &Gmm<2>, parent: f64) -> Conditional {
 }
 
 impl Conditional {
-    /// ln of the conditional density at x (up to nothing: exact).
+    /// ln of the conditional density at x.
     pub fn log_density(&self, x: f64) -> f64 {
         let mut max = f64::NEG_INFINITY;
         let mut terms = [0.0; MAX_COMPONENTS];
-        for k in 0..self.n {
-            let d = x - self.means[k];
-            terms[k] = self.weights[k].ln()
-                - 0.5
-                    * ((std::f64::consts::TAU * self.variances[k]).ln()
-                        + d * d / self.variances[k]);
-            max = max.max(terms[k]);
+        for (k, term) in terms.iter_mut().take(self.n).enumerate() {
+            let (d, v) = (x - self.means[k], self.variances[k]);
+            *term = self.weights[k].ln() - 0.5 * ((std::f64::consts::TAU * v).ln() + d * d / v);
+            max = max.max(*term);
         }
         max + terms[..self.n]
             .iter()
@@ -80,15 +77,14 @@ impl Conditional {
         for _ in 0..500 {
             let mut r = [0.0; MAX_COMPONENTS];
             let mut max = f64::NEG_INFINITY;
-            for k in 0..self.n {
-                let d = x - self.means[k];
-                r[k] = self.weights[k].ln()
-                    - 0.5 * (self.variances[k].ln() + d * d / self.variances[k]);
-                max = max.max(r[k]);
+            for (k, rk) in r.iter_mut().take(self.n).enumerate() {
+                let (d, v) = (x - self.means[k], self.variances[k]);
+                *rk = self.weights[k].ln() - 0.5 * (v.ln() + d * d / v);
+                max = max.max(*rk);
             }
             let (mut num, mut den) = (0.0, 0.0);
-            for k in 0..self.n {
-                let w = (r[k] - max).exp() / self.variances[k];
+            for (k, rk) in r.iter().take(self.n).enumerate() {
+                let w = (rk - max).exp() / self.variances[k];
                 num += w * self.means[k];
                 den += w;
             }
