@@ -128,12 +128,24 @@ fn main() {
         1.0,
     );
     assert_eq!(teleop, 0, "allocations in the experiment's ticks after 1 s");
+    let clik = allocations_after(
+        "biomimetic_ik.toml",
+        |t| {
+            t.replace("print = true", "print = false")
+                .replace("duration = \"48 s\"", "duration = \"2 s\"")
+        },
+        1.0,
+    );
+    assert_eq!(
+        clik, 0,
+        "allocations in the biomimetic CLIK's ticks after 1 s"
+    );
     let exo = exo_controller_allocations();
     assert_eq!(
         exo, 0,
         "allocations in the exoskeleton controller's ticks after 0.3 s"
     );
-    println!("allocations: the demo's and the teleoperation experiment's ticks after 1 s, and the exoskeleton controller's after 0.3 s, allocate nothing");
+    println!("allocations: the demo's, the teleoperation experiment's and the biomimetic CLIK's ticks after 1 s, and the exoskeleton controller's after 0.3 s, allocate nothing");
 }
 
 /// The exoskeleton's controller chain (issue 10) on `driver.exo_sim`: 16 EMG channels at 2 kHz
