@@ -8,8 +8,11 @@
 //!   for ones that maximise every gᵢ, which for a product is the same as maximising the product;
 //!   (2) every factor enters on an equal footing whatever its scale, while in Σ gᵢ a sharp factor
 //!   (a density of 0.05/deg) drowns a broad one (0.005/deg); (3) its gradient Σₖ rₖ ∇ ln 𝒩ₖ stays
-//!   finite and points back to the data far from it, where gᵢ and its gradient underflow to 0 and
-//!   the null-space motion would stop. `SumG` (G = Σ gᵢ, eq. 17's entries added) is kept to compare.
+//!   finite far from the data, where each gᵢ — a ratio of two separately fitted mixtures, so not
+//!   bounded by 1 as section 2.3.1 says — over- or underflows (on the shipped model at 1146° on every
+//!   joint Σ gᵢ is +∞; a test). `SumG` (G = Σ gᵢ, eq. 17's entries added) is kept to compare: on
+//!   `graphs/biomimetic_ik.toml` (seeds 1, 2) its mean RMS distance to the human joints is 55.6° and
+//!   42.0° against ln p's 23.9° and 21.4° — no better than no secondary task at all (48.2°, 68.2°).
 //!   The model is in degrees (its angles were rounded to whole degrees); q is in radians, so
 //!   ∂G/∂q_rad = (180/π) ∂G/∂q_deg. Robot joint i is the model's joint i (q_R = q, see
 //!   [`crate::shared::kinematics::pa10_arm5`]).

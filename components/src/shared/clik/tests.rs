@@ -239,3 +239,25 @@ fn non_finite_input_gives_no_loop() {
         .velocity(&[f64::INFINITY; 5], &pose(&q), &mut NoObjective)
         .is_none());
 }
+
+#[test]
+fn far_from_the_human_data_the_log_density_stays_finite_where_the_sum_of_g_does_not() {
+    // The justification of G = ln p (objective.rs, point 3): far from the data Σ gᵢ is of no use to
+    // the null space, while ln p and its gradient stay finite.
+    let m = model();
+    let mut ld = BiomimeticObjective::new(&m, BiomimeticScalar::LogDensity).unwrap();
+    let mut sg = BiomimeticObjective::new(&m, BiomimeticScalar::SumG).unwrap();
+    let far = [20.0; 5]; // rad, about 1146° on every joint
+    let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+    let (l, g) = (ld.evaluate(&far, &mut a), sg.evaluate(&far, &mut b));
+    // gᵢ is a ratio of two separately fitted mixtures (eq. 9): in the tails it is unbounded, and
+    // Σ gᵢ and its gradient are not finite here (the loop would refuse the tick); ln p is finite.
+    assert!(
+        !(g.is_finite() && b.iter().all(|v| v.is_finite())),
+        "{g} {b:?}"
+    );
+    assert!(
+        l.is_finite() && a.iter().all(|v| v.is_finite()),
+        "{l} {a:?}"
+    );
+}
