@@ -58,6 +58,12 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<controller::impedance::Impedance>()?;
     reg.register::<controller::safety_monitor::SafetyMonitor>()?;
     reg.register::<estimator::biomimetic_density::BiomimeticDensity>()?;
+    reg.register::<ik::biomimetic_clik::BiomimeticClik>()?;
+    reg.register::<ik::classic_clik::ClassicClik>()?;
+    reg.register::<estimator::equivalent_points::EquivalentPoints>()?;
+    reg.register::<sink::clik_scorer::ClikScorer>()?;
+    reg.register::<sink::joint_profiles::JointProfiles>()?;
+    reg.register::<source::tree_inference_motion::TreeInferenceMotion>()?;
     Ok(())
 }
 

@@ -6,3 +6,4 @@ pub mod replay;
 pub mod signal;
 pub mod simulated_arm_motion;
 pub mod simulated_arm_subject;
+pub mod tree_inference_motion;
