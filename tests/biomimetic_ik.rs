@@ -146,3 +146,151 @@ fn split_over_two_hosts_the_comparison_is_the_same() {
     let table = |d: &Path| std::fs::read_to_string(d.join("table.md")).expect("table");
     assert_eq!(table(&split), table(&one));
 }
+
+/// The trackers host killed mid-run and restarted: from 100 ms after its last target the CLIK
+/// commands nothing and the PA-10 holds (both read back from the robot host's recording), and once
+/// the restarted host has joined, the commands come back.
+#[test]
+fn when_the_trackers_host_dies_the_robot_holds_and_follows_again_after_its_restart() {
+    use myoflow_components::shared::recording::Recording;
+    let dir = test_dir("biomimetic-ik-restart");
+    let two = relocate("biomimetic_ik_two_host.toml", &dir, Some(free_port()));
+    let two = two.to_string_lossy().into_owned();
+    let recording = dir.join("robot.mcap");
+    let host = |name: &str, record: bool| {
+        let mut args = vec![
+            "run",
+            &two,
+            "--host",
+            name,
+            "--clock",
+            "wall",
+            "--duration",
+            "10 s",
+            "--start-timeout",
+            "30 s",
+            "--max-overruns",
+            "100",
+            "--max-lateness",
+            "1 h",
+        ];
+        let rec = recording.to_string_lossy().into_owned();
+        if record {
+            args.extend([
+                "--record",
+                &rec,
+                "--record-only",
+                "bio.velocity,robot_bio.holding",
+            ]);
+        }
+        Proc::spawn(&args)
+    };
+    let mut robot = host("robot", true);
+    let mut trackers = host("trackers", false);
+    let present = robot.wait_stderr("host `trackers` is present", Duration::from_secs(60));
+    assert!(present.is_some(), "{}", robot.stderr_text());
+    std::thread::sleep(Duration::from_millis(2500));
+    trackers.kill();
+    let lost = robot.wait_stderr("host `trackers` was lost", Duration::from_secs(30));
+    assert!(lost.is_some(), "{}", robot.stderr_text());
+    // Long enough for the hold to show (its bound is 100 ms + 10 ms of graph time).
+    std::thread::sleep(Duration::from_millis(500));
+    let mut again = host("trackers", false);
+    let joined = again.wait_stderr("joins a run under way", Duration::from_secs(60));
+    assert!(joined.is_some(), "{}", again.stderr_text());
+    again.finish_ok(Duration::from_secs(120));
+    assert_eq!(robot.finish(Duration::from_secs(120)).code(), Some(4));
+
+    let lost_at = graph_time_of(&robot.stderr_text(), "host `trackers` was lost");
+    let joined_at = graph_time_of(&again.stderr_text(), "joins a run under way");
+    let rec = Recording::read(&recording, None).expect("the robot host's recording");
+    let velocity = rec.port("bio", "velocity").expect("bio.velocity recorded");
+    let holding = rec
+        .port("robot_bio", "holding")
+        .expect("robot_bio.holding recorded");
+    let s = |ns: u64| ns as f64 * 1e-9;
+    let (from, to) = (lost_at + 0.15, joined_at);
+    assert!(from < to, "lost at {lost_at} s, rejoined at {joined_at} s");
+    let commanded = velocity
+        .times
+        .iter()
+        .filter(|&&t| s(t) > from && s(t) < to)
+        .count();
+    assert_eq!(
+        commanded, 0,
+        "commands from a stale target between {from} s and {to} s"
+    );
+    let held = (0..holding.len())
+        .filter(|&k| s(holding.times[k]) > from && s(holding.times[k]) < to)
+        .filter(|&k| holding.sample(k)[0] == 1.0)
+        .count();
+    assert!(
+        held > 0,
+        "the PA-10 did not hold between {from} s and {to} s"
+    );
+    assert!(
+        velocity.times.iter().any(|&t| s(t) > joined_at),
+        "no command after the trackers host rejoined at {joined_at} s"
+    );
+}
+
+/// The robot host killed mid-run and restarted: it joins the run under way, and its CLIK commands
+/// the PA-10 again from the targets the trackers host keeps sending.
+#[test]
+fn when_the_robot_host_restarts_it_joins_the_run_and_commands_the_robot_again() {
+    use myoflow_components::shared::recording::Recording;
+    let dir = test_dir("biomimetic-ik-restart-robot");
+    let two = relocate("biomimetic_ik_two_host.toml", &dir, Some(free_port()));
+    let two = two.to_string_lossy().into_owned();
+    let recording = dir.join("robot.mcap");
+    let rec = recording.to_string_lossy().into_owned();
+    let host = |name: &str, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            &two,
+            "--host",
+            name,
+            "--clock",
+            "wall",
+            "--duration",
+            "8 s",
+            "--start-timeout",
+            "30 s",
+            "--max-overruns",
+            "100",
+            "--max-lateness",
+            "1 h",
+        ];
+        args.extend_from_slice(extra);
+        Proc::spawn(&args)
+    };
+    let mut robot = host("robot", &[]);
+    let mut trackers = host("trackers", &[]);
+    let present = trackers.wait_stderr("host `robot` is present", Duration::from_secs(60));
+    assert!(present.is_some(), "{}", trackers.stderr_text());
+    std::thread::sleep(Duration::from_millis(2000));
+    robot.kill();
+    let lost = trackers.wait_stderr("host `robot` was lost", Duration::from_secs(30));
+    assert!(lost.is_some(), "{}", trackers.stderr_text());
+    let mut again = host(
+        "robot",
+        &["--record", &rec, "--record-only", "bio.velocity"],
+    );
+    again.finish_ok(Duration::from_secs(120));
+    assert_eq!(trackers.finish(Duration::from_secs(120)).code(), Some(4));
+    assert!(trackers.stderr_text().contains("host `robot` is back"));
+
+    let joined_at = graph_time_of(&again.stderr_text(), "joins a run under way");
+    let rec = Recording::read(&recording, None).expect("the restarted robot's recording");
+    let velocity = rec.port("bio", "velocity").expect("bio.velocity recorded");
+    let first = velocity.times.first().map(|&t| t as f64 * 1e-9);
+    assert!(
+        first.is_some_and(|t| t >= joined_at - 0.01),
+        "first command at {first:?}, joined at {joined_at} s"
+    );
+    assert!(
+        velocity.len() > 100,
+        "{} commands after the restart",
+        velocity.len()
+    );
+}

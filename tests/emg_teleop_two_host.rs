@@ -128,21 +128,6 @@ fn run_host(graph: &str, name: &str, duration: &str) -> Proc {
     ])
 }
 
-/// The graph time, in seconds, at which `log` says `what` (`host `robot` was lost at graph time
-/// 2.345 s`, `joins a run under way at graph time 2.5 s`).
-fn graph_time_of(log: &str, what: &str) -> f64 {
-    let line = log
-        .lines()
-        .find(|l| l.contains(what))
-        .unwrap_or_else(|| panic!("no `{what}` in:\n{log}"));
-    let (_, after) = line.split_once("graph time ").expect("a graph time");
-    let number: String = after
-        .chars()
-        .take_while(|c| c.is_ascii_digit() || *c == '.')
-        .collect();
-    number.parse().expect("seconds")
-}
-
 const ROBOT_HZ: f64 = 400.0;
 const RESTART_RUN_S: f64 = 10.0;
 

@@ -335,3 +335,18 @@ pub fn sent(summary: &str, key: &str) -> u64 {
         .and_then(|n| n.parse().ok())
         .expect("a count")
 }
+
+/// The graph time, in seconds, at which `log` says `what` (`host `robot` was lost at graph time
+/// 2.345 s`, `joins a run under way at graph time 2.5 s`).
+pub fn graph_time_of(log: &str, what: &str) -> f64 {
+    let line = log
+        .lines()
+        .find(|l| l.contains(what))
+        .unwrap_or_else(|| panic!("no `{what}` in:\n{log}"));
+    let (_, after) = line.split_once("graph time ").expect("a graph time");
+    let number: String = after
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    number.parse().expect("seconds")
+}

@@ -262,6 +262,18 @@ impl ClikRunner {
         ctx: &mut StepContext<'_>,
         objective: &mut O,
     ) -> Result<(), ComponentError> {
+        if ctx.is_stale(self.ports.target) {
+            // The target went stale (its host lost, frozen or restarting, when the link has a
+            // `max_age`): command nothing, so the robot's own `max_age` holds it; the solution is
+            // kept for when targets come back.
+            let p = self.ports;
+            ctx.skip(p.velocity);
+            ctx.skip(p.joints);
+            ctx.skip(p.error);
+            ctx.skip(p.converged);
+            ctx.skip(p.stats);
+            return Ok(());
+        }
         match self.mode {
             ClikMode::PerTick => self.step_per_tick(ctx, objective),
             ClikMode::PerPose => self.step_per_pose(ctx, objective),
