@@ -1,6 +1,7 @@
 //! The EMG teleoperation experiment split over its two hosts (`graphs/emg_teleop_two_host.toml`:
 //! acquisition and estimation on one, inverse kinematics, PA-10 and gripper on the other) over zenoh on
-//! 127.0.0.1, in simulated time: it measures exactly what the one-process graph measures (both tables),
+//! 127.0.0.1, in simulated time: it measures exactly what the one-process graph measures (both tables,
+//! and again with its subject replayed from the acquisition host's recording),
 //! and every command the acquisition host sends reaches the robot host.
 
 mod zenoh_support;
@@ -49,25 +50,24 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
     let mut p = Proc::spawn(&["run", &single]);
     p.finish_ok(Duration::from_secs(60));
 
-    let mut robot = Proc::spawn(&[
-        "run",
-        &two_host,
-        "--host",
-        "robot",
-        "--start-timeout",
-        "30 s",
-    ]);
-    let mut acquisition = Proc::spawn(&[
-        "run",
-        &two_host,
-        "--host",
-        "acquisition",
-        "--start-timeout",
-        "30 s",
-    ]);
-    let timeout = Duration::from_secs(120);
-    acquisition.finish_ok(timeout);
-    robot.finish_ok(timeout);
+    // Each host records what it runs, for the replay below.
+    let recording = |host: &str| split.join(format!("{host}.mcap"));
+    let run_split = |graph: &str, record: bool| {
+        let host = |name: &str| {
+            let rec = recording(name).to_string_lossy().into_owned();
+            let mut args = vec!["run", graph, "--host", name, "--start-timeout", "30 s"];
+            if record {
+                args.extend(["--record", &rec]);
+            }
+            Proc::spawn(&args)
+        };
+        let (mut robot, mut acquisition) = (host("robot"), host("acquisition"));
+        let timeout = Duration::from_secs(120);
+        acquisition.finish_ok(timeout);
+        robot.finish_ok(timeout);
+        robot
+    };
+    let robot = run_split(&two_host, true);
 
     // Both tables: the human side's (on the acquisition host) and the robot's (on the robot host).
     for file in ["table.md", "robot.md"] {
@@ -75,6 +75,34 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
         let (one_table, split_table) = (table(&one), table(&split));
         assert!(one_table.contains("| T5 | fast |"), "{one_table}");
         assert_eq!(split_table, one_table, "{file}");
+    }
+
+    // The split graph with its subject replayed from the acquisition host's recording measures
+    // exactly the same, on both hosts.
+    let replayed_dir = dir.join("replayed");
+    std::fs::create_dir_all(&replayed_dir).unwrap();
+    let text = std::fs::read_to_string(&two_host).unwrap();
+    let live = "kind = \"source.simulated_arm_subject\"\nrate = \"1 kHz\"\nparams = { session = \"teleop\", protocol = { mvc_block = false } }";
+    assert!(text.contains(live));
+    let replay = format!(
+        "kind = \"source.replay\"\nrate = \"1 kHz\"\nparams = {{ path = \"{}\" }}",
+        recording("acquisition").display()
+    );
+    let text = text
+        .replace(
+            &split.display().to_string(),
+            &replayed_dir.display().to_string(),
+        )
+        .replace(live, &replay);
+    let replayed = replayed_dir.join("emg_teleop_two_host.toml");
+    std::fs::write(&replayed, text).unwrap();
+    run_split(&replayed.to_string_lossy(), false);
+    for file in ["table.md", "robot.md"] {
+        let table = |dir: &Path| std::fs::read(dir.join(file)).expect(file);
+        assert!(
+            table(&replayed_dir) == table(&split),
+            "{file} differs when replayed"
+        );
     }
 
     // The robot host got every sample in order, none lost, none malformed; the acquisition host's

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 #[derive(Debug, clap::Args)]
 pub struct InspectArgs {
-    /// The recording (`myoflow run --record`, `sink.record`).
+    /// The recording (`myoflow run --record`).
     pub recording: PathBuf,
     /// Print JSON (one object: the graph's record and one entry per port) instead of a table.
     #[arg(long)]

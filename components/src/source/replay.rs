@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::shared::files::some_names;
 use crate::shared::recording::{ComponentInfo, InputInfo, RecordedPort, Recording};
 
-/// Plays back one component of a recording made with `myoflow run --record` (or `sink.record`):
+/// Plays back one component of a recording made with `myoflow run --record`:
 /// it has exactly that component's ports — the same output names, types and widths, and the same
 /// inputs, which it accepts and ignores — so swapping a component's `kind` and `params` for
 /// `source.replay` is the only edit a graph needs; ground-truth ports are there when they were

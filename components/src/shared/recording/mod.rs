@@ -1,5 +1,5 @@
 //! Recordings of a graph's ports in MCAP ([`format`] says what is in one): written by
-//! `myoflow run --record` and `sink.record` ([`writer`]), read by `source.replay` and
+//! `myoflow run --record` (`--record-only` for a subset; [`writer`]), read by `source.replay` and
 //! `myoflow inspect` ([`reader`]).
 
 pub mod format;
