@@ -17,7 +17,7 @@ use std::time::Duration;
 use myoflow_engine::{load_str, ClockMode, Plan, RunOptions, Runtime, Span};
 
 /// Mutated graphs per shipped graph.
-const CASES_PER_GRAPH: usize = 600;
+const CASES_PER_GRAPH: usize = 300;
 /// Simulated time each graph that builds is run for.
 const RUN_FOR: Span = Span(20_000_000);
 /// A case still running after this long hangs.

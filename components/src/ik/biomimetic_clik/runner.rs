@@ -262,7 +262,7 @@ impl ClikRunner {
         ctx: &mut StepContext<'_>,
         objective: &mut O,
     ) -> Result<(), ComponentError> {
-        if ctx.is_stale(self.ports.target) {
+        if ctx.stamp(self.ports.target).is_some() && ctx.is_stale(self.ports.target) {
             // The target went stale (its host lost, frozen or restarting, when the link has a
             // `max_age`): command nothing, so the robot's own `max_age` holds it; the solution is
             // kept for when targets come back.
