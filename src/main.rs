@@ -10,7 +10,9 @@ fn main() -> ExitCode {
     restore_sigpipe();
     tracing_subscriber::fmt()
         .with_env_filter(
+            // MYOFLOW_LOG, else RUST_LOG, else warnings and errors (`info` shows hosts joining).
             tracing_subscriber::EnvFilter::try_from_env("MYOFLOW_LOG")
+                .or_else(|_| tracing_subscriber::EnvFilter::try_from_default_env())
                 .unwrap_or_else(|_| "warn".into()),
         )
         .with_writer(std::io::stderr)

@@ -225,3 +225,16 @@ fn set_replaces_a_param_for_one_run_and_an_error_in_it_names_the_flag() {
     assert!(stderr(&o).contains("--set gian.gain=1: the graph has no component `gian`"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn completions_are_generated_for_every_subcommand() {
+    let out = myoflow(&["completions", "bash"]);
+    assert!(out.status.success());
+    let script = String::from_utf8_lossy(&out.stdout);
+    assert!(script.contains("_myoflow()"), "{script}");
+    for sub in ["run", "check", "inspect", "hz", "echo", "topics", "fit"] {
+        assert!(script.contains(sub), "no `{sub}` in the bash completions");
+    }
+    let out = myoflow(&["completions", "zsh"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("#compdef myoflow"));
+}

@@ -81,6 +81,7 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
         "10 s",
     ]);
     let mut topics = Proc::spawn(&["topics", "-e", &ea, "-e", &eb, "--wait", "3 s"]);
+    let mut hz = Proc::spawn(&["hz", SRC_KEY, "-e", &ea, "-e", &eb, "--duration", "1 s"]);
 
     topics.finish_ok(Duration::from_secs(15));
     let listed = topics.stdout_text();
@@ -96,6 +97,17 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
         row("myoflow/split_ramp/gain/out"),
         vec!["myoflow/split_ramp/gain/out", "f64[1]", "200", "Hz", "b"]
     );
+
+    // The producer's rate, from the stamps and sequence numbers: exact, however late they arrive.
+    hz.finish_ok(Duration::from_secs(15));
+    let rates = hz.stdout_text();
+    let hz_row: Vec<&str> = rates
+        .lines()
+        .find(|l| l.starts_with(SRC_KEY))
+        .unwrap_or_else(|| panic!("no {SRC_KEY} in:\n{rates}"))
+        .split_whitespace()
+        .collect();
+    assert_eq!(hz_row[2..4], ["200.0", "Hz"], "{rates}");
 
     echo.finish_ok(Duration::from_secs(15));
     let echoed: Vec<(u64, u64, f64)> = echo

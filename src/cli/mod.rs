@@ -5,6 +5,7 @@ mod describe;
 mod dot;
 mod echo;
 mod fit;
+mod hz;
 mod inspect;
 mod list;
 mod record;
@@ -78,6 +79,10 @@ pub enum Command {
     Fit(fit::FitArgs),
     /// Summarise a recording (`run --record`): per port, samples, rate, start, end and gaps.
     Inspect(inspect::InspectArgs),
+    /// How often topics publish: rate from their stamps, arrival jitter, gaps (like `ros2 topic hz`).
+    Hz(hz::HzArgs),
+    /// Print a shell completion script: `myoflow completions bash > ~/.local/share/bash-completion/completions/myoflow`.
+    Completions { shell: clap_complete::Shell },
 }
 
 /// Runs the command; its exit status when it did not fail.
@@ -98,6 +103,13 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Topics(args) => topics::topics(args),
         Command::Fit(args) => fit::fit(args),
         Command::Inspect(args) => inspect::inspect(&args),
+        Command::Hz(args) => hz::hz(args),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut cmd = Cli::command();
+            clap_complete::generate(shell, &mut cmd, "myoflow", &mut std::io::stdout());
+            Ok(())
+        }
     }
     .map(|()| done)
 }
