@@ -46,6 +46,11 @@ pub struct RunArgs {
     /// with its exact stamp (`source.replay` plays it back; `myoflow inspect` summarises it).
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Wall clock: run the scheduler threads with SCHED_FIFO at this priority (1–99), each pinned to
+    /// a CPU, memory locked, waiting by absolute-time sleeps instead of spinning. Needs root,
+    /// CAP_SYS_NICE + CAP_IPC_LOCK, or rtprio/memlock limits (the run says so when refused).
+    #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub realtime: Option<i32>,
     /// With --record: only these components or ports (`subject`, `subject.emg`), comma-separated.
     #[arg(long, value_name = "LIST", value_delimiter = ',', requires = "record")]
     pub record_only: Vec<String>,
@@ -118,6 +123,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let mut runtime = runtime;
+    if let Some(priority) = args.realtime {
+        myoflow_engine::runtime::lock_memory().map_err(|e| anyhow::anyhow!("--realtime: {e}"))?;
+        runtime.set_realtime(myoflow_engine::runtime::Realtime {
+            priority,
+            pin: true,
+        });
+    }
     let recorder = match &args.record {
         Some(path) => Some(super::record::start(
             path,

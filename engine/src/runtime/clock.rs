@@ -21,6 +21,8 @@ pub struct WallClock {
     margin: Duration,
     /// The largest recent sleep overshoot, decaying by 1/64 per sleep.
     peak_overshoot: Duration,
+    /// Sleep to each instant, never spin (real-time scheduling: see [`super::realtime`]).
+    pub(crate) sleep_only: bool,
 }
 
 impl WallClock {
@@ -32,6 +34,7 @@ impl WallClock {
             origin,
             margin: MAX_MARGIN,
             peak_overshoot: Duration::ZERO,
+            sleep_only: false,
         }
     }
     pub fn instant_of(&self, t: Time) -> Instant {
@@ -41,6 +44,10 @@ impl WallClock {
     /// measures how late the OS woke it and widens the margin to 1.5 × the recent peak + 50 µs.
     pub fn wait_until(&mut self, t: Time) {
         let target = self.instant_of(t);
+        if self.sleep_only {
+            super::realtime::sleep_until(target);
+            return;
+        }
         loop {
             let now = Instant::now();
             if now >= target {

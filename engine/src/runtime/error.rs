@@ -38,6 +38,9 @@ pub enum RunError {
     Aborted,
     #[error("cannot start a scheduler thread: {0}")]
     Spawn(String),
+    /// `--realtime` was asked for and the system refused it.
+    #[error("{0}")]
+    Realtime(String),
     #[error("unknown port `{0}` to tap; name it as `component.output`")]
     UnknownTap(String),
     #[error("the hosts of the split graph could not start together: {0}")]

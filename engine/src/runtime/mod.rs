@@ -6,6 +6,7 @@ mod error;
 mod gate;
 mod hosts;
 pub(crate) mod partition;
+mod realtime;
 mod report;
 mod stats;
 mod stop;
@@ -13,6 +14,7 @@ mod stop;
 pub use assemble::component_seed;
 pub(crate) use clock::WallClock;
 pub use error::RunError;
+pub use realtime::{lock_memory, Realtime};
 pub use report::{ComponentReport, RunReport, WallLimits};
 pub use stop::StopHandle;
 
@@ -46,6 +48,8 @@ pub struct Runtime {
     stop: Arc<AtomicBool>,
     /// The links to the other hosts, when this runtime runs one host of a split graph.
     network: Option<Box<dyn HostNetwork>>,
+    /// Real-time scheduling for the scheduler threads, when asked for.
+    realtime: Option<Realtime>,
 }
 
 impl Runtime {
@@ -103,6 +107,7 @@ impl Runtime {
             abort,
             stop: Arc::new(AtomicBool::new(false)),
             network,
+            realtime: None,
         }
     }
 
@@ -112,6 +117,13 @@ impl Runtime {
     /// with [`RunReport::stopped_early`] set.
     pub fn stop_handle(&self) -> StopHandle {
         StopHandle::new(self.stop.clone(), self.abort.clone())
+    }
+
+    /// Runs every scheduler thread with real-time scheduling (SCHED_FIFO, pinned) and a wall-clock
+    /// wait that sleeps to each deadline instead of spinning; see [`Realtime`]. A run whose threads
+    /// cannot get it fails before its first tick, saying why.
+    pub fn set_realtime(&mut self, realtime: Realtime) {
+        self.realtime = Some(realtime);
     }
 
     /// Records every sample output `component.port` publishes. Call before [`Runtime::run`].
@@ -165,12 +177,14 @@ impl Runtime {
             abort,
             stop,
             mut network,
+            realtime,
             ..
         } = self;
-        let clock = match network.as_deref_mut() {
+        let mut clock = match network.as_deref_mut() {
             Some(net) => hosts::start(net, options.clock, &abort, &mut partitions)?,
             None => WallClock::starting_now(),
         };
+        clock.sleep_only = realtime.is_some();
         // A wall-clock run starts at the first tick's instant (the agreed start of a split graph).
         let first = partitions
             .iter()
@@ -182,7 +196,7 @@ impl Runtime {
             ClockMode::Wall => Instant::now().max(clock.instant_of(first)),
             ClockMode::Sim => Instant::now(),
         };
-        let results = run_partitions(&mut partitions, end, options.clock, clock, &abort);
+        let results = run_partitions(&mut partitions, end, options.clock, clock, &abort, realtime);
         let wall = wall_start.elapsed();
         if let Some(net) = network.as_deref_mut() {
             net.finish();
@@ -255,21 +269,32 @@ fn run_partitions(
     mode: ClockMode,
     clock: WallClock,
     abort: &AtomicBool,
+    realtime: Option<Realtime>,
 ) -> Vec<Result<(), RunError>> {
+    let enter = |index: usize| match &realtime {
+        Some(rt) => realtime::enter(rt, index).map_err(RunError::Realtime),
+        None => Ok(()),
+    };
     if let [only] = partitions {
-        return vec![run_guarded(only, end, mode, clock, abort, None)];
+        return vec![enter(0).and_then(|()| run_guarded(only, end, mode, clock, abort, None))];
     }
     let all_started = StartGate::new(partitions.len());
     std::thread::scope(|s| {
         let handles: Vec<_> = partitions
             .iter_mut()
-            .map(|p| {
+            .enumerate()
+            .map(|(index, p)| {
                 let name = p.name.clone().unwrap_or_else(|| "main".into());
                 let all_started = &all_started;
                 let spawned = std::thread::Builder::new()
                     .name(format!("myoflow-{name}"))
-                    .spawn_scoped(s, move || {
-                        run_guarded(p, end, mode, clock, abort, Some(all_started))
+                    .spawn_scoped(s, move || match enter(index) {
+                        Ok(()) => run_guarded(p, end, mode, clock, abort, Some(all_started)),
+                        Err(e) => {
+                            // The others must not wait for this one at the start gate.
+                            abort.store(true, std::sync::atomic::Ordering::SeqCst);
+                            Err(e)
+                        }
                     });
                 if spawned.is_err() {
                     // The others must not wait for it at the start gate.
