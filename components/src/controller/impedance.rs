@@ -16,10 +16,12 @@ use crate::shared::kinematics::exo7::robot::{robot_and_arm_chain, robot_bodies, 
 use crate::shared::kinematics::exo7::{Exo7, Joints};
 
 mod fuzzy_gains;
+pub mod intention;
 mod law;
 mod reference;
 
 pub use fuzzy_gains::FuzzyGains;
+pub use intention::IntentionSettings;
 pub use law::{ImpedanceLaw, LawOutput, LawSettings, WrenchAverage};
 pub use reference::ReferenceLimits;
 
@@ -56,6 +58,13 @@ pub const MAX_AVERAGE_SAMPLES: usize = 10_000;
 ///    on it — the gravity torques of what the motors must carry (`gravity_compensation`): `robot`
 ///    (default: the exoskeleton's own links, `exo7::robot`, so the weak wearer is not made to carry
 ///    4.35 kg of frame), `robot_and_arm` (the arm's weight too) or `none` (eq. 7 alone).
+/// 7. **Section 4** (`redundancy = "intention"`; the default `pseudo_inverse` is eq. 3, the paper's
+///    conventional method): the elbow and wrist intention of eqs. 9–16 from the same τ, their costs
+///    E_e, E_w and gradients in the seven angles, η of eq. 17 with k_e = `elbow_weight`, k_w =
+///    `wrist_weight` (default 1 − k_e), C_e = `elbow_cost_nm_rad`, C_w = `wrist_cost_nm_rad`, and
+///    τ_motor = κ(JᵀF + (I₇ − J⁺J)η) — eq. 8 made type-consistent in joint torques
+///    (`impedance/intention.rs` has the derivation, M_e, M_w and the measured accelerations, q̈ from the
+///    encoder rates low-passed with `acceleration_time_constant_s`).
 ///
 /// The defaults (paper silent): N_f = 10 (10 ms at 1 kHz; the EMG RMS of eq. 1 already averages
 /// 200 ms), K_t = 100 N/m, B_t = 20 N·s/m, K_r = 2 N·m/rad, B_r = 0.2 N·m·s/rad — for the default
@@ -76,7 +85,11 @@ pub const MAX_AVERAGE_SAMPLES: usize = 10_000;
 /// - out `desired_acceleration` (f64 × 6: m/s², rad/s²): Ẍ_d of eq. 5;
 /// - out `reference_error` (f64 × 6: m, rad): X_d − X;
 /// - out `gains` (f64 × 2: translational, rotational): the fuzzy scales s_t, s_r;
-/// - out `holding` (bool × 1): the controller held this tick.
+/// - out `holding` (bool × 1): the controller held this tick;
+/// - out `null_space` (f64 × 9: cost_elbow, cost_wrist N·m·rad; elbow_desired, elbow_measured,
+///   elbow_error — |Ẍ_{e,d}|, |Ẍ_e|, |Ẍ_{e,d} − Ẍ_e| —; the same three for the wrist; eta_norm |η|
+///   N·m): the section 4 term, published only with `redundancy = "intention"`;
+/// - out `null_torque` (f64 × 7, N·m): (I₇ − J⁺J)η (before κ), likewise.
 pub struct Impedance {
     ports: ImpedancePorts,
     law: ImpedanceLaw,
@@ -93,6 +106,19 @@ pub struct ImpedancePorts {
     reference_error: Output,
     gains: Output,
     holding: BoolOutput,
+    null_space: Output,
+    null_torque: Output,
+}
+
+/// How the controller uses the redundancy of the 7 joints for the 6-D hand wrench.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Redundancy {
+    /// Eq. 3 alone: no torque in the null space (the paper's conventional method).
+    #[default]
+    PseudoInverse,
+    /// Section 4: the null space filled from the elbow and wrist intention (eqs. 8–17).
+    Intention,
 }
 
 /// What the motors' gravity compensation carries.
@@ -161,6 +187,34 @@ pub struct ImpedanceParams {
     /// Gravity in Σ₀, m/s². Default [0, −9.81, 0]; each component at most 100 in size.
     #[serde(default = "default_gravity")]
     pub gravity_m_s2: [f64; 3],
+    /// `pseudo_inverse` (default, eq. 3: the conventional method) or `intention` (section 4).
+    #[serde(default)]
+    pub redundancy: Redundancy,
+    /// k_e of eq. 17. Default 0.5; 0 to 10 (the paper uses 0 to 1).
+    #[serde(default = "default_half")]
+    pub elbow_weight: f64,
+    /// k_w of eq. 17. Default 1 − k_e (the paper's choice); 0 to 10.
+    #[serde(default)]
+    pub wrist_weight: Option<f64>,
+    /// C_e of eq. 11, N·m·rad (η's scale, paper silent). Default 1; 0 to 1000.
+    #[serde(default = "default_cost")]
+    pub elbow_cost_nm_rad: f64,
+    /// C_w of eq. 15, N·m·rad. Default 1; 0 to 1000.
+    #[serde(default = "default_cost")]
+    pub wrist_cost_nm_rad: f64,
+    /// The time constant of the joint-acceleration estimate, s. Default 0.02; 0.001 to 10.
+    #[serde(default = "default_acceleration_t")]
+    pub acceleration_time_constant_s: f64,
+}
+
+fn default_half() -> f64 {
+    0.5
+}
+fn default_cost() -> f64 {
+    1.0
+}
+fn default_acceleration_t() -> f64 {
+    0.02
 }
 
 fn default_kappa() -> f64 {
@@ -254,7 +308,42 @@ fn check(p: &ImpedanceParams) -> Result<(), BuildError> {
     for (i, g) in p.gravity_m_s2.iter().enumerate() {
         within(&format!("gravity_m_s2[{i}]"), *g, -100.0, 100.0)?;
     }
+    within("elbow_weight", p.elbow_weight, 0.0, 10.0)?;
+    if let Some(k) = p.wrist_weight {
+        within("wrist_weight", k, 0.0, 10.0)?;
+    }
+    within("elbow_cost_nm_rad", p.elbow_cost_nm_rad, 0.0, 1000.0)?;
+    within("wrist_cost_nm_rad", p.wrist_cost_nm_rad, 0.0, 1000.0)?;
+    within(
+        "acceleration_time_constant_s",
+        p.acceleration_time_constant_s,
+        0.001,
+        10.0,
+    )?;
     wearer_lengths(p.stature_m, p.body_mass_kg, p.segment_lengths_m).map(|_| ())
+}
+
+/// The section 4 constants for `exo` with the robot-and-arm `chain`, or `None` for eq. 3 alone.
+fn intention_settings(
+    p: &ImpedanceParams,
+    exo: &Exo7,
+    chain: &crate::shared::dynamics::SerialChain<7>,
+) -> Option<IntentionSettings> {
+    if p.redundancy == Redundancy::PseudoInverse {
+        return None;
+    }
+    let bodies = std::array::from_fn(|j| chain.links[j].body);
+    let (upper_arm_inertia, hand_inertia) = IntentionSettings::segments(exo, &bodies);
+    Some(IntentionSettings {
+        elbow_weight: p.elbow_weight,
+        wrist_weight: p.wrist_weight.unwrap_or((1.0 - p.elbow_weight).max(0.0)),
+        elbow_cost: p.elbow_cost_nm_rad,
+        wrist_cost: p.wrist_cost_nm_rad,
+        upper_arm_inertia,
+        hand_inertia,
+        upper_arm_m: exo.lengths.upper_arm_m,
+        acceleration_time_constant_s: p.acceleration_time_constant_s,
+    })
 }
 
 /// The law's settings for checked params at the control period `dt` (s).
@@ -275,6 +364,7 @@ pub fn settings(p: &ImpedanceParams, dt: f64) -> Result<LawSettings, BuildError>
         p.damping_nms_rad,
     );
     Ok(LawSettings {
+        intention: intention_settings(p, &exo, &inertia_chain),
         fuzzy: match p.fuzzy_gains {
             true => FuzzyGains::for_chain(&inertia_chain, &exo),
             false => FuzzyGains::unity(),
@@ -342,6 +432,12 @@ impl ComponentKind for Impedance {
                 "fuzzy scales of B, K",
             ),
             holding: cx.bool_output("holding", 1, "held: stale or non-finite encoders"),
+            null_space: cx.named_output(
+                "null_space",
+                &NULL_SPACE_COLUMNS,
+                "section 4: E_e, E_w, |Ẍ_d|, |Ẍ|, |Ẍ_d − Ẍ| of elbow and wrist, |η|",
+            ),
+            null_torque: cx.output("null_torque", 7, "(I₇ − J⁺J)η, N·m, before κ"),
         })
     }
 
@@ -370,6 +466,8 @@ impl Component for Impedance {
                 ports.desired_acceleration,
                 ports.reference_error,
                 ports.gains,
+                ports.null_space,
+                ports.null_torque,
             ] {
                 ctx.skip(o);
             }
@@ -391,9 +489,49 @@ impl Component for Impedance {
         ctx.write(ports.reference_error, out.pose_error.as_slice());
         ctx.write(ports.gains, &out.scales);
         ctx.write_bool(ports.holding, 0, false);
+        match &out.null_space {
+            Some(n) => {
+                ctx.write(ports.null_space, &null_space_row(n));
+                ctx.write(ports.null_torque, n.torque.as_slice());
+            }
+            None => {
+                ctx.skip(ports.null_space);
+                ctx.skip(ports.null_torque);
+            }
+        }
         Ok(())
     }
 }
 
+/// The channels of the `null_space` output.
+pub const NULL_SPACE_COLUMNS: [&str; 9] = [
+    "cost_elbow",
+    "cost_wrist",
+    "elbow_desired",
+    "elbow_measured",
+    "elbow_error",
+    "wrist_desired",
+    "wrist_measured",
+    "wrist_error",
+    "eta_norm",
+];
+
+fn null_space_row(n: &intention::NullSpaceOutput) -> [f64; 9] {
+    let (e, w) = (&n.elbow, &n.wrist);
+    [
+        e.value,
+        w.value,
+        e.desired.norm(),
+        e.measured.norm(),
+        (e.desired - e.measured).norm(),
+        w.desired.norm(),
+        w.measured.norm(),
+        (w.desired - w.measured).norm(),
+        n.eta.norm(),
+    ]
+}
+
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_intention;

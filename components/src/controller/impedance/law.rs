@@ -4,6 +4,7 @@
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector6};
 
 use super::fuzzy_gains::FuzzyGains;
+use super::intention::{IntentionSettings, IntentionTerm, NullSpaceOutput};
 use super::reference::{Reference, ReferenceLimits};
 use crate::shared::dynamics::SerialChain;
 use crate::shared::kinematics::exo7::jacobians::Jacobian;
@@ -71,6 +72,8 @@ pub struct LawSettings {
     /// λ of the damped pseudo-inverse (JJᵀ + λ²I)⁻¹J, m.
     pub pinv_damping: f64,
     pub dt: f64,
+    /// The null-space term of section 4 (eqs. 8–17); `None` is eq. 3's plain pseudo-inverse.
+    pub intention: Option<IntentionSettings>,
 }
 
 /// What one tick computed.
@@ -88,6 +91,8 @@ pub struct LawOutput {
     pub pose_error: Vector6<f64>,
     /// (s_t, s_r) of the fuzzy gains.
     pub scales: [f64; 2],
+    /// The null-space term's costs, η and (I₇ − J⁺J)η, when it is on.
+    pub null_space: Option<NullSpaceOutput>,
 }
 
 /// The controller's state across ticks.
@@ -96,6 +101,7 @@ pub struct ImpedanceLaw {
     s: LawSettings,
     average: WrenchAverage,
     reference: Reference,
+    intention: Option<IntentionTerm>,
 }
 
 impl ImpedanceLaw {
@@ -103,6 +109,10 @@ impl ImpedanceLaw {
         ImpedanceLaw {
             average: WrenchAverage::new(settings.average_samples),
             reference: Reference::new(settings.reference),
+            intention: settings
+                .intention
+                .clone()
+                .map(|i| IntentionTerm::new(i, settings.average_samples)),
             s: settings,
         }
     }
@@ -111,6 +121,9 @@ impl ImpedanceLaw {
     pub fn hold(&mut self) {
         self.average.clear();
         self.reference.reset();
+        if let Some(term) = &mut self.intention {
+            term.hold();
+        }
     }
 
     /// Eq. 3: F_end = J^{+T}τ = (JJᵀ + λ²I)⁻¹Jτ — with λ = 0 exo7's `hand_wrench_from_torques`
@@ -155,6 +168,14 @@ impl ImpedanceLaw {
             + s.stiffness.component_mul(&scale).component_mul(&e.pose);
         // Eq. 7, plus the gravity of what the motors carry.
         let mut motor = j.transpose() * force * s.assist_rate;
+        // Eq. 8 in joint torques (`intention.rs`): κ(I₇ − J⁺J)η beside κJᵀF.
+        let null_space = self
+            .intention
+            .as_mut()
+            .map(|term| term.step(&pose, &j, (q, qd, s.dt), tau));
+        if let Some(n) = &null_space {
+            motor += n.torque * s.assist_rate;
+        }
         if let Some(g) = &s.gravity_chain {
             motor += g.gravity_torques(&g.kinematics(q));
         }
@@ -165,6 +186,7 @@ impl ImpedanceLaw {
             desired_acceleration: accel,
             pose_error: e.pose,
             scales,
+            null_space,
         }
     }
 }
