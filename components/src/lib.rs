@@ -45,6 +45,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<math::select::Select>()?;
     reg.register::<sink::reach_plots::ReachPlots>()?;
     reg.register::<sink::exo_scorer::ExoScorer>()?;
+    reg.register::<sink::exo_comparison::ExoComparison>()?;
     reg.register::<sink::exo_plots::ExoPlots>()?;
     reg.register::<math::concat::Concat>()?;
     reg.register::<source::simulated_arm_motion::SimulatedArmMotion>()?;
