@@ -11,7 +11,9 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::shared::checks::{wearer_lengths, within};
-use crate::shared::kinematics::exo7::anthropometry::{DEFAULT_BODY_MASS_KG, DEFAULT_STATURE_M};
+use crate::shared::kinematics::exo7::anthropometry::{
+    arm_bodies, DEFAULT_BODY_MASS_KG, DEFAULT_STATURE_M,
+};
 use crate::shared::kinematics::exo7::robot::{robot_and_arm_chain, robot_bodies, ARMATURE_KGM2};
 use crate::shared::kinematics::exo7::{Exo7, Joints};
 
@@ -205,6 +207,21 @@ pub struct ImpedanceParams {
     /// The time constant of the joint-acceleration estimate, s. Default 0.02; 0.001 to 10.
     #[serde(default = "default_acceleration_t")]
     pub acceleration_time_constant_s: f64,
+    /// The τ of eqs. 9 and 13: `estimated` (default: eq. 2's, as the paper writes) or
+    /// `less_arm_gravity` (less the arm's own gravity torques — a variant, not the paper's).
+    #[serde(default)]
+    pub intention_torque: IntentionTorque,
+}
+
+/// What τ_e and τ_w of eqs. 9 and 13 are.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum IntentionTorque {
+    /// Eq. 2's torques (the controller's τ), whole.
+    #[default]
+    Estimated,
+    /// τ less the arm's gravity torques (de Leva segments of `stature_m`, `body_mass_kg`).
+    LessArmGravity,
 }
 
 fn default_half() -> f64 {
@@ -343,6 +360,14 @@ fn intention_settings(
         hand_inertia,
         upper_arm_m: exo.lengths.upper_arm_m,
         acceleration_time_constant_s: p.acceleration_time_constant_s,
+        less_gravity: match p.intention_torque {
+            IntentionTorque::Estimated => None,
+            IntentionTorque::LessArmGravity => Some(exo.chain(
+                &arm_bodies(&exo.lengths, p.body_mass_kg),
+                &[0.0; 7],
+                chain.gravity,
+            )),
+        },
     })
 }
 

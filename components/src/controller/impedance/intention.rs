@@ -64,7 +64,7 @@
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
 
 use super::law::WrenchAverage;
-use crate::shared::dynamics::RigidBody;
+use crate::shared::dynamics::{RigidBody, SerialChain};
 use crate::shared::kinematics::exo7::jacobians::Jacobian;
 use crate::shared::kinematics::exo7::{ArmPose, Exo7, Joints};
 
@@ -87,6 +87,9 @@ pub struct IntentionSettings {
     pub upper_arm_m: f64,
     /// The time constant of the joint-acceleration estimate, s.
     pub acceleration_time_constant_s: f64,
+    /// The arm's own weight (no robot, no payload) taken from τ before eqs. 9 and 13, when given —
+    /// not in the paper (see [`IntentionTerm::step`]).
+    pub less_gravity: Option<SerialChain<7>>,
 }
 
 /// A body's inertia about `point` (in its link's frame, m), in the link's axes.
@@ -325,7 +328,9 @@ impl IntentionTerm {
     }
 
     /// One tick at `pose` (angles `q`, rates `qd`, period `dt`) with the hand Jacobian `j` and eq.
-    /// 2's torques `tau`.
+    /// 2's torques `tau`. As the paper writes it, τ_e and τ_w are eq. 2's torques whole — the share
+    /// that holds the arm up included; with `less_gravity` the arm's gravity torques g(q) are taken
+    /// off first (a variant for showing what the costs need, `intention_torque = "less_arm_gravity"`).
     pub fn step(
         &mut self,
         pose: &ArmPose,
@@ -336,6 +341,10 @@ impl IntentionTerm {
         let qdd = self
             .acceleration
             .update(qd, dt, self.s.acceleration_time_constant_s);
+        let tau = match &self.s.less_gravity {
+            Some(arm) => tau - arm.gravity_torques(&arm.kinematics(q)),
+            None => *tau,
+        };
         let tau_e = tau.fixed_rows::<3>(0).into_owned();
         let tau_w = tau.fixed_rows::<3>(4).into_owned();
         let f_e = pose
