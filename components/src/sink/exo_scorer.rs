@@ -38,6 +38,9 @@ pub mod table;
 /// - in `driver_safety` (f64 × 4): `driver.exo_sim`'s `safety` running counts;
 /// - in `monitor_counts` (f64 × 4): `controller.safety_monitor`'s `counts` running counts;
 /// - in `at_stopper` (bool × 7): `driver.exo_sim`'s stopper contacts;
+/// - in `emg_stale` (bool × 1, optional): `controller.mode_switch`'s `emg_stale` — when connected the
+///   table says, per phase, how many ticks the EMG side was stale (the acquisition host stopped or
+///   lost, `graphs/exo_assist_two_host.toml`) and that the controller ran in F/T mode meanwhile;
 /// - out `phase` (f64 × 21, on the tick a phase ends, channels named by [`table::PHASE_COLUMNS`]).
 ///
 /// At `stop` the table (Markdown, with a run summary) goes to `table_path` (relative to the graph's
@@ -55,6 +58,8 @@ pub struct ExoScorer {
     report: Report,
     /// A phase has begun.
     started: bool,
+    /// `emg_stale` is connected: the table reports it.
+    reports_staleness: bool,
 }
 
 pub type ExoScorerParams = ScorerParams;
@@ -70,6 +75,7 @@ pub struct ExoScorerPorts {
     driver_safety: Input,
     monitor_counts: Input,
     at_stopper: BoolInput,
+    emg_stale: BoolInput,
     out: Output,
 }
 
@@ -99,6 +105,7 @@ impl ComponentKind for ExoScorer {
             driver_safety: cx.input("driver_safety", 4, "the driver's safety counts"),
             monitor_counts: cx.input("monitor_counts", 4, "the safety monitor's counts"),
             at_stopper: cx.bool_input("at_stopper", 7, "robot joints on a stopper"),
+            emg_stale: cx.optional_bool_input("emg_stale", 1, "the EMG side is stale"),
             out: cx.named_output("phase", &table::PHASE_COLUMNS, "one phase's scores"),
         })
     }
@@ -114,6 +121,7 @@ impl ComponentKind for ExoScorer {
             current: None,
             report: p.report(env),
             started: false,
+            reports_staleness: false,
         })
     }
 }
@@ -151,6 +159,7 @@ impl Component for ExoScorer {
             ctx.skip(ports.out);
             return Ok(());
         }
+        self.reports_staleness = ctx.is_connected(ports.emg_stale);
         let label = ctx.read(ports.phase);
         let (phase, index) = (label[0], label[1]);
         let now_s = ctx.now().as_secs_f64();
@@ -174,6 +183,12 @@ impl Component for ExoScorer {
             ctx.read(ports.motor_torque),
             stopper,
         );
+        if ctx.is_connected(ports.emg_stale)
+            && ctx.stamp(ports.emg_stale).is_some()
+            && ctx.read_bool(ports.emg_stale, 0)
+        {
+            current.emg_stale_ticks += 1;
+        }
         current.last_counts = counts;
         current.last_s = now_s + ctx.dt();
         match finished {
@@ -191,7 +206,10 @@ impl Component for ExoScorer {
             let (end, counts) = (a.last_s, a.last_counts);
             self.rows.push(a.finish(end, counts));
         }
-        let text = format_table(self.rows.as_slice());
+        let mut text = format_table(self.rows.as_slice());
+        if self.reports_staleness {
+            table::write_emg_staleness(&mut text, self.rows.as_slice());
+        }
         Ok(self.report.finish(&self.rows, &text)?)
     }
 }

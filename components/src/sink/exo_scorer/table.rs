@@ -76,6 +76,8 @@ pub struct PhaseRow {
     pub events: Events,
     pub ticks: u64,
     pub non_finite_samples: u64,
+    /// Ticks the EMG side was stale (`emg_stale` connected), else 0.
+    pub emg_stale_ticks: u64,
 }
 
 impl PhaseRow {
@@ -139,6 +141,8 @@ pub struct Accumulator {
     sum_sq_motor: f64,
     stopper_ticks: u64,
     non_finite: u64,
+    /// Ticks the EMG side was stale.
+    pub emg_stale_ticks: u64,
 }
 
 impl Accumulator {
@@ -161,6 +165,7 @@ impl Accumulator {
             sum_sq_motor: 0.0,
             stopper_ticks: 0,
             non_finite: 0,
+            emg_stale_ticks: 0,
         }
     }
 
@@ -220,6 +225,7 @@ impl Accumulator {
             events,
             ticks: self.ticks,
             non_finite_samples: self.non_finite,
+            emg_stale_ticks: self.emg_stale_ticks,
         }
     }
 }
@@ -283,5 +289,28 @@ pub fn write_summary(s: &mut String, rows: &[PhaseRow]) {
         100.0 * mean(|r| r.ft_mode_share),
         mean(|r| r.rms_motor_nm * r.rms_motor_nm).sqrt(),
         rows.iter().map(|r| r.events.total()).sum::<f64>(),
+    );
+}
+
+/// Where the EMG side was stale (the acquisition host stopped or lost): ticks per phase, and what the
+/// robot side did meanwhile.
+pub fn write_emg_staleness(s: &mut String, rows: &[PhaseRow]) {
+    let total: u64 = rows.iter().map(|r| r.emg_stale_ticks).sum();
+    if total == 0 {
+        s.push_str("\nEMG side (features, eq. 2 torques): never stale.\n");
+        return;
+    }
+    let parts: Vec<String> = rows
+        .iter()
+        .filter(|r| r.emg_stale_ticks > 0)
+        .map(|r| format!("{} {}", r.name(), r.emg_stale_ticks))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nEMG side (features, eq. 2 torques) stale on {total} tick{} ({}): the mode switch ran the \
+         controller on the F/T sensors (force mode) for them, the safety monitor's limits and the \
+         driver's stoppers and e-stops acting as ever.",
+        if total == 1 { "" } else { "s" },
+        parts.join(", ")
     );
 }
