@@ -30,7 +30,10 @@ fn relocate(graph: &str, out: &Path, port: u16, duration: &str) -> PathBuf {
         .replace(&format!("../out/{stem}"), &out.display().to_string())
         .replace("tcp/127.0.0.1:7448", &format!("tcp/127.0.0.1:{port}"))
         .replace(r#"params = { internal_model = "arm" }"#, TASK)
-        .replace("duration = \"9.5 s\"", &format!("duration = \"{duration}\""));
+        .replace(
+            "duration = \"9.5 s\"",
+            &format!("duration = \"{duration}\""),
+        );
     let path = out.join(graph);
     std::fs::write(&path, text).expect("write the graph");
     path
@@ -66,8 +69,16 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
     // the acquisition host's first sample.
     let (same, staleness) = split_table.split_at(one_table.len());
     assert_eq!(same, one_table);
-    assert!(staleness.contains("stale on 1 tick (rest 1)"), "{staleness}");
-    for file in ["fig_a_hand.csv", "fig_b_emg.csv", "fig_c_motor.csv", "torques.csv"] {
+    assert!(
+        staleness.contains("stale on 1 tick (rest 1)"),
+        "{staleness}"
+    );
+    for file in [
+        "fig_a_hand.csv",
+        "fig_b_emg.csv",
+        "fig_c_motor.csv",
+        "torques.csv",
+    ] {
         let read = |d: &Path| std::fs::read(d.join(file)).unwrap();
         assert_eq!(read(&split), read(&one), "{file}");
     }
@@ -77,13 +88,19 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
         "normalize.out → switch.features",
     ] {
         let row = link_row(&summary, link);
-        assert_eq!((row.gaps, row.dropped, row.malformed), (0, 0, 0), "{link}\n{summary}");
+        assert_eq!(
+            (row.gaps, row.dropped, row.malformed),
+            (0, 0, 0),
+            "{link}\n{summary}"
+        );
     }
 }
 
 /// The number before " tick" in the table's staleness paragraph.
 fn stale_ticks(table: &str) -> u64 {
-    let (_, after) = table.split_once("stale on ").unwrap_or_else(|| panic!("{table}"));
+    let (_, after) = table
+        .split_once("stale on ")
+        .unwrap_or_else(|| panic!("{table}"));
     after.split(' ').next().unwrap().parse().unwrap()
 }
 

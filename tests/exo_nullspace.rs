@@ -88,7 +88,15 @@ fn pouring() -> &'static Run {
 
 fn pouring_ft() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
-    RUN.get_or_init(|| run("exo_pouring.toml", "pouring_ft", "1 s", &FT_MODE, &POURING_TAPS))
+    RUN.get_or_init(|| {
+        run(
+            "exo_pouring.toml",
+            "pouring_ft",
+            "1 s",
+            &FT_MODE,
+            &POURING_TAPS,
+        )
+    })
 }
 
 /// The last running score named `column` (`a_…`, `b_…` or the pair's).
@@ -106,7 +114,12 @@ fn score(r: &Run, column: &str) -> f64 {
 fn the_pouring_graph_writes_its_table_and_figures_7_and_8() {
     let r = pouring();
     let table = std::fs::read_to_string(r.out.join("table.md")).unwrap();
-    for row in ["| conventional |", "| proposed |", "| change |", "named (q7)"] {
+    for row in [
+        "| conventional |",
+        "| proposed |",
+        "| change |",
+        "named (q7)",
+    ] {
         assert_eq!(table.matches(row).count(), 1, "{row} in\n{table}");
     }
     assert!(table.contains("Hand-path difference between the methods"));
@@ -117,12 +130,13 @@ fn the_pouring_graph_writes_its_table_and_figures_7_and_8() {
         }
     }
     // Scored every tick once every input had a sample (the first controller tick holds).
-    assert!((495..=500).contains(&r.series[0].len()), "{}", r.series[0].len());
-    for k in 0..METHOD_COLUMNS.len() {
-        let (a, b) = (
-            score(r, &format!("a_{}", METHOD_COLUMNS[k])),
-            score(r, &format!("b_{}", METHOD_COLUMNS[k])),
-        );
+    assert!(
+        (495..=500).contains(&r.series[0].len()),
+        "{}",
+        r.series[0].len()
+    );
+    for c in METHOD_COLUMNS {
+        let (a, b) = (score(r, &format!("a_{c}")), score(r, &format!("b_{c}")));
         assert!(a.is_finite() && b.is_finite() && a >= 0.0 && b >= 0.0);
     }
 }
@@ -163,7 +177,8 @@ fn the_section_4_term_as_written_is_orders_of_magnitude_below_the_motor_torques(
     let r = pouring();
     let (null, motor, costs) = (&r.series[1], &r.series[2], &r.series[4]);
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let rms = |s: &[Vec<f64>]| (s.iter().map(|v| norm(v).powi(2)).sum::<f64>() / s.len() as f64).sqrt();
+    let rms =
+        |s: &[Vec<f64>]| (s.iter().map(|v| norm(v).powi(2)).sum::<f64>() / s.len() as f64).sqrt();
     assert!(
         1.4 * rms(null) < 1e-3 * rms(motor),
         "{} vs {}",
@@ -183,7 +198,11 @@ fn the_section_4_term_as_written_is_orders_of_magnitude_below_the_motor_torques(
 #[test]
 fn in_ft_mode_the_proposed_method_changes_neither_path_nor_joints_nor_effort() {
     let r = pouring_ft();
-    assert!(score(r, "difference_max_m") < 1e-3, "{}", score(r, "difference_max_m"));
+    assert!(
+        score(r, "difference_max_m") < 1e-3,
+        "{}",
+        score(r, "difference_max_m")
+    );
     for c in METHOD_COLUMNS {
         let (a, b) = (score(r, &format!("a_{c}")), score(r, &format!("b_{c}")));
         let floor = if c == "safety_events" { 0.0 } else { 1e-3 };
@@ -196,13 +215,19 @@ fn in_ft_mode_the_proposed_method_changes_neither_path_nor_joints_nor_effort() {
 
 #[test]
 fn the_rack_graph_writes_both_variants_tables_and_figures_10_and_11() {
-    let r = run("exo_rack.toml", "rack", "0.3 s", &[], &[
-        "shoulder_compare.scores",
-        "wrist_compare.scores",
-    ]);
+    let r = run(
+        "exo_rack.toml",
+        "rack",
+        "0.3 s",
+        &[],
+        &["shoulder_compare.scores", "wrist_compare.scores"],
+    );
     for (variant, named) in [("shoulder", "named (q1)"), ("wrist", "named (q4, q6)")] {
         let table = std::fs::read_to_string(r.out.join(format!("{variant}.md"))).unwrap();
-        assert!(table.contains(named) && table.contains("| proposed |"), "{table}");
+        assert!(
+            table.contains(named) && table.contains("| proposed |"),
+            "{table}"
+        );
         for method in ["conventional", "proposed"] {
             let dir = r.out.join(format!("{variant}_{method}"));
             assert!(std::fs::read_to_string(dir.join("fig_a_hand.svg"))

@@ -103,7 +103,8 @@ impl IntentionSettings {
     /// hand) of the geometry `exo`.
     pub fn segments(exo: &Exo7, bodies: &[RigidBody; 7]) -> (Matrix3<f64>, Matrix3<f64>) {
         let pose = exo.pose(&Joints::zeros());
-        let local = |link: usize, p: Vector3<f64>| pose.frames[link].inverse_transform_point(&p.into());
+        let local =
+            |link: usize, p: Vector3<f64>| pose.frames[link].inverse_transform_point(&p.into());
         let shoulder = local(3, pose.origin(0)).coords;
         let wrist = local(7, pose.wrist()).coords;
         (

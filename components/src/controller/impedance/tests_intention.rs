@@ -172,11 +172,16 @@ fn reference_cost(elbow: bool, q: &Joints, f: &Vector3<f64>, c: f64) -> f64 {
 
 #[test]
 fn the_gradients_of_eqs_12_and_16_match_finite_differences() {
-    let s = intention_of(&proposed("elbow_cost_nm_rad = 2.0\nwrist_cost_nm_rad = 0.5"));
+    let s = intention_of(&proposed(
+        "elbow_cost_nm_rad = 2.0\nwrist_cost_nm_rad = 0.5",
+    ));
     let exo = exo();
     let (qd, qdd) = (joints(RATES), joints(ACCELERATIONS));
     // Small forces so that Ẍ_d and Ẍ are alike and E is far from flat.
-    let (fe, fw) = (Vector3::new(0.05, -0.08, 0.01), Vector3::new(0.002, -0.004, 0.003));
+    let (fe, fw) = (
+        Vector3::new(0.05, -0.08, 0.01),
+        Vector3::new(0.002, -0.004, 0.003),
+    );
     for q in POSTURES {
         let q = joints(q);
         let pose = exo.pose(&q);
@@ -189,14 +194,21 @@ fn the_gradients_of_eqs_12_and_16_match_finite_differences() {
             let (mut up, mut down) = (q, q);
             up[i] += h;
             down[i] -= h;
-            let fd_e = (reference_cost(true, &up, &fe, 2.0) - reference_cost(true, &down, &fe, 2.0))
+            let fd_e = (reference_cost(true, &up, &fe, 2.0)
+                - reference_cost(true, &down, &fe, 2.0))
                 / (2.0 * h);
             let fd_w = (reference_cost(false, &up, &fw, 0.5)
                 - reference_cost(false, &down, &fw, 0.5))
                 / (2.0 * h);
             let (ge, gw) = (elbow.gradient[i], wrist.gradient[i]);
-            assert!((ge - fd_e).abs() < 1e-6 * (1.0 + fd_e.abs()), "E_e joint {i}: {ge} vs {fd_e}");
-            assert!((gw - fd_w).abs() < 1e-6 * (1.0 + fd_w.abs()), "E_w joint {i}: {gw} vs {fd_w}");
+            assert!(
+                (ge - fd_e).abs() < 1e-6 * (1.0 + fd_e.abs()),
+                "E_e joint {i}: {ge} vs {fd_e}"
+            );
+            assert!(
+                (gw - fd_w).abs() < 1e-6 * (1.0 + fd_w.abs()),
+                "E_w joint {i}: {gw} vs {fd_w}"
+            );
         }
         // Not a vacuous check: the gradients are of a size.
         assert!(elbow.gradient.norm() > 1e-3 && wrist.gradient.norm() > 1e-3);
@@ -235,7 +247,10 @@ fn the_proposed_law_adds_only_a_null_space_torque() {
         let t = k as f64 * 1e-3;
         let q = joints(POSTURES[0]) + joints(RATES) * t;
         let qd = joints(RATES) * (1.0 + 3.0 * t);
-        let (a, b) = (conventional.step(&q, &qd, &tau), with_null.step(&q, &qd, &tau));
+        let (a, b) = (
+            conventional.step(&q, &qd, &tau),
+            with_null.step(&q, &qd, &tau),
+        );
         let n = b.null_space.unwrap();
         assert!(a.null_space.is_none());
         assert!((b.motor - a.motor - n.torque * 1.4).norm() < 1e-12);
@@ -252,11 +267,16 @@ fn the_proposed_law_adds_only_a_null_space_torque() {
 #[test]
 fn with_zero_costs_the_proposed_law_is_the_conventional_one() {
     let mut conventional = law(&defaults());
-    let mut zero = law(&proposed("elbow_cost_nm_rad = 0.0\nwrist_cost_nm_rad = 0.0"));
+    let mut zero = law(&proposed(
+        "elbow_cost_nm_rad = 0.0\nwrist_cost_nm_rad = 0.0",
+    ));
     for k in 0..30 {
         let q = joints(POSTURES[1]) + joints(RATES) * (k as f64 * 1e-3);
         let (qd, tau) = (joints(RATES), joints([1.0, 2.0, -0.5, 0.7, 0.2, 0.1, -0.1]));
-        assert_eq!(conventional.step(&q, &qd, &tau).motor, zero.step(&q, &qd, &tau).motor);
+        assert_eq!(
+            conventional.step(&q, &qd, &tau).motor,
+            zero.step(&q, &qd, &tau).motor
+        );
     }
 }
 
@@ -291,11 +311,15 @@ fn refused_section_4_params_are_named() {
         ("wrist_weight = nan", "wrist_weight"),
         ("elbow_cost_nm_rad = 1e9", "elbow_cost_nm_rad"),
         ("wrist_cost_nm_rad = inf", "wrist_cost_nm_rad"),
-        ("acceleration_time_constant_s = 0.0", "acceleration_time_constant_s"),
+        (
+            "acceleration_time_constant_s = 0.0",
+            "acceleration_time_constant_s",
+        ),
     ] {
-        let e = Harness::from_toml::<Impedance>(&format!("redundancy = \"intention\"\n{text}"), rate)
-            .err()
-            .unwrap_or_else(|| panic!("{text} accepted"));
+        let e =
+            Harness::from_toml::<Impedance>(&format!("redundancy = \"intention\"\n{text}"), rate)
+                .err()
+                .unwrap_or_else(|| panic!("{text} accepted"));
         assert!(e.to_string().contains(key), "{text}: {e}");
     }
 }

@@ -69,8 +69,8 @@ impl MethodTally {
         }
         self.ticks += 1;
         self.path_sq += path * path;
-        for j in 0..7 {
-            self.joint_sq[j] += errors[j] * errors[j];
+        for (sq, e) in self.joint_sq.iter_mut().zip(errors) {
+            *sq += e * e;
         }
         for (sum, f) in self.features.iter_mut().zip(s.features) {
             *sum += f;
@@ -193,8 +193,8 @@ pub fn format_table(t: &TableText<'_>, methods: &[MethodTally; 2], pair: &PairTa
         let _ = writeln!(s, " {:.4} | {:.4} | {:.0} |", r[11], r[12], r[13]);
     }
     let _ = write!(s, "| change |");
-    for k in 0..13 {
-        let _ = write!(s, " {} |", change(rows[0][k], rows[1][k]));
+    for (a, b) in rows[0].iter().zip(&rows[1]).take(13) {
+        let _ = write!(s, " {} |", change(*a, *b));
     }
     let _ = writeln!(s, " {} |", change(rows[0][13], rows[1][13]));
     let _ = writeln!(

@@ -32,7 +32,8 @@ fn run(p: ExoComparisonParams, n: u64, q7_a: f64) -> Harness {
             h.feed(&port("q"), t, &q).unwrap();
             h.feed(&port("intended_q"), t, &intended).unwrap();
             h.feed(&port("features"), t, &features).unwrap();
-            h.feed(&port("driver"), t, &[0.0, 0.0, clamped, 0.0]).unwrap();
+            h.feed(&port("driver"), t, &[0.0, 0.0, clamped, 0.0])
+                .unwrap();
             h.feed(&port("monitor"), t, &[1.0, 0.0, 0.0, 0.0]).unwrap();
             h.feed(&port("at_stopper"), t, &[0.0; 7]).unwrap();
         }
@@ -54,7 +55,10 @@ fn both_methods_are_scored_at_the_hand_the_joints_and_the_muscles() {
     assert_eq!(last("a_elbow_rms_rad"), 0.0);
     assert!((last("a_mean_ch12") - 0.2).abs() < 1e-12 && (last("b_mean_ch12") - 0.1).abs() < 1e-12);
     assert!((last("b_mean_emg") - (15.0 * 0.05 + 0.1) / 16.0).abs() < 1e-12);
-    assert_eq!((last("a_safety_events"), last("b_safety_events")), (4.0, 1.0));
+    assert_eq!(
+        (last("a_safety_events"), last("b_safety_events")),
+        (4.0, 1.0)
+    );
     assert!((last("difference_rms_m") - 0.03).abs() < 1e-12);
     assert!((last("difference_max_m") - 0.03).abs() < 1e-12);
 }
@@ -71,11 +75,17 @@ fn the_table_has_a_row_per_method_the_change_and_the_difference() {
     let mut h = run(p, 10, 0.1);
     h.finish().unwrap();
     let table = std::fs::read_to_string(&path).unwrap();
-    assert!(table.contains("Pouring: conventional vs proposed"), "{table}");
+    assert!(
+        table.contains("Pouring: conventional vs proposed"),
+        "{table}"
+    );
     assert!(table.contains("| conventional | 30.0 |"), "{table}");
     assert!(table.contains("| proposed | 0.0 |"), "{table}");
     // q7: 0.1 rad = 5.73°, the named joint too; ch. 12 halves.
-    assert!(table.contains("| 5.73 | 0.00 | 3.31 | 5.73 | 0.2000 |"), "{table}");
+    assert!(
+        table.contains("| 5.73 | 0.00 | 3.31 | 5.73 | 0.2000 |"),
+        "{table}"
+    );
     assert!(table.contains("| change | -100.0 % |"), "{table}");
     assert!(table.contains("-50.0 %"), "{table}");
     assert!(table.contains("Hand-path difference between the methods: RMS 30.0 mm, max 30.0 mm."));

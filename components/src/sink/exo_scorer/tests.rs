@@ -20,6 +20,15 @@ fn run(ticks: &[Tick]) -> Harness {
 }
 
 fn run_with(ticks: &[Tick], table_path: Option<std::path::PathBuf>) -> Harness {
+    run_full(ticks, table_path, None)
+}
+
+/// As [`run_with`], with `emg_stale` fed tick by tick when given.
+fn run_full(
+    ticks: &[Tick],
+    table_path: Option<std::path::PathBuf>,
+    stale: Option<&[bool]>,
+) -> Harness {
     let r = Rate::hz(1000).unwrap();
     let p = ExoScorerParams {
         table_path,
@@ -54,6 +63,10 @@ fn run_with(ticks: &[Tick], table_path: Option<std::path::PathBuf>) -> Harness {
         let mut stop = [0.0; 7];
         stop[2] = if stopper { 1.0 } else { 0.0 };
         h.feed("at_stopper", t, &stop).unwrap();
+        if let Some(stale) = stale {
+            h.feed("emg_stale", t, &[f64::from(u8::from(stale[k]))])
+                .unwrap();
+        }
     }
     h.run_ticks(ticks.len() as u64).unwrap();
     h
@@ -164,4 +177,26 @@ fn too_many_phases_to_keep_is_refused_at_max_trials() {
         .err()
         .expect("refused");
     assert!(err.to_string().contains("max_trials"), "{err}");
+}
+
+#[test]
+fn with_emg_stale_connected_the_table_says_when_the_emg_side_was_stale() {
+    let dir = ScratchDir::new("exo_scorer_stale");
+    let table = dir.path().join("table.md");
+    let tick = |phase: f64| (phase, 0.0, 0.1, 0.1, 0.0, 0.0, 0.0, 0.0, false);
+    let ticks = [tick(0.0), tick(0.0), tick(1.0), tick(1.0), tick(1.0)];
+    let stale = [true, false, false, true, true];
+    let mut h = run_full(&ticks, Some(table.clone()), Some(&stale));
+    h.finish().unwrap();
+    let text = std::fs::read_to_string(&table).unwrap();
+    assert!(
+        text.contains("stale on 3 ticks (rest 1, move to 1 2)") && text.contains("force mode"),
+        "{text}"
+    );
+    // Unconnected, the table is part 1's, without the paragraph.
+    let mut h = run_full(&ticks, Some(table.clone()), None);
+    h.finish().unwrap();
+    assert!(!std::fs::read_to_string(&table)
+        .unwrap()
+        .contains("EMG side"));
 }
