@@ -1,6 +1,7 @@
 use super::*;
-use crate::shared::kinematics::exo7::SegmentLengths;
+use crate::shared::kinematics::exo7::{Exo7, SegmentLengths};
 use myoflow_engine::{Harness, InputLink, Rate, Span, Time};
+use nalgebra::Vector6;
 
 fn rate() -> Rate {
     Rate::hz(1000).unwrap()

@@ -4,7 +4,8 @@
 use super::intention::*;
 use super::*;
 use crate::shared::dynamics::{RigidBody, SerialChain};
-use crate::shared::kinematics::exo7::SegmentLengths;
+use crate::shared::kinematics::exo7::robot::robot_and_arm_chain;
+use crate::shared::kinematics::exo7::{Exo7, SegmentLengths};
 use myoflow_engine::{Harness, Rate};
 use nalgebra::{Matrix3, Vector3};
 
