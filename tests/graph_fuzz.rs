@@ -16,8 +16,21 @@ use std::time::Duration;
 
 use myoflow_engine::{load_str, ClockMode, Plan, RunOptions, Runtime, Span};
 
-/// Mutated graphs per shipped graph.
+/// Mutated graphs per shipped graph of up to [`FULL_CASES_UP_TO`] components; larger ones (the
+/// four-loop exoskeleton rack experiment, the same kinds four times over) get proportionally fewer,
+/// so each graph costs about the same.
 const CASES_PER_GRAPH: usize = 600;
+const FULL_CASES_UP_TO: usize = 24;
+
+/// The cases for a graph of `text`.
+fn cases_for(text: &str) -> usize {
+    let components = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("[components.")?.strip_suffix(']'))
+        .filter(|id| !id.contains('.'))
+        .count();
+    CASES_PER_GRAPH * FULL_CASES_UP_TO / components.max(FULL_CASES_UP_TO)
+}
 /// Simulated time each graph that builds is run for.
 const RUN_FOR: Span = Span(20_000_000);
 /// A case still running after this long hangs.
@@ -252,7 +265,7 @@ fn mutated_shipped_graphs_end_in_an_error_or_a_clean_run_never_a_panic_or_a_hang
     let mut panicked = Vec::new();
     let mut reached = [0usize; 4];
     for (path, text) in &graphs {
-        for _ in 0..CASES_PER_GRAPH {
+        for _ in 0..cases_for(text) {
             let mut case = mutate(text, &mut rng);
             for _ in 0..rng.below(3) {
                 case = mutate(&case, &mut rng);
@@ -269,7 +282,7 @@ fn mutated_shipped_graphs_end_in_an_error_or_a_clean_run_never_a_panic_or_a_hang
     done.store(true, Ordering::Relaxed);
     watchdog.join().expect("the watchdog");
     let _ = std::fs::remove_dir_all(&dir);
-    let cases = graphs.len() * CASES_PER_GRAPH;
+    let cases: usize = graphs.iter().map(|(_, t)| cases_for(t)).sum();
     eprintln!(
         "{cases} mutated graphs: {} refused at load, {} loaded but not built, {} built and failed while running, {} ran cleanly",
         reached[0], reached[1], reached[2], reached[3]
