@@ -6,21 +6,19 @@ use myoflow_engine::{
     BoolOutput, BuildEnv, BuildError, Component, ComponentError, ComponentKind, DeclareContext,
     Input, Output, StepContext,
 };
-use nalgebra::{Vector3, Vector6};
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 
-use crate::shared::checks::{wearer_lengths, within};
-use crate::shared::kinematics::exo7::anthropometry::{DEFAULT_BODY_MASS_KG, DEFAULT_STATURE_M};
-use crate::shared::kinematics::exo7::robot::{robot_and_arm_chain, robot_bodies, ARMATURE_KGM2};
-use crate::shared::kinematics::exo7::{Exo7, Joints};
+use crate::shared::kinematics::exo7::Joints;
 
 mod fuzzy_gains;
+pub mod intention;
 mod law;
+mod params;
 mod reference;
 
 pub use fuzzy_gains::FuzzyGains;
+pub use intention::IntentionSettings;
 pub use law::{ImpedanceLaw, LawOutput, LawSettings, WrenchAverage};
+pub use params::{settings, GravityCompensation, ImpedanceParams, IntentionTorque, Redundancy};
 pub use reference::ReferenceLimits;
 
 /// The most samples eq. 4 averages over.
@@ -56,6 +54,13 @@ pub const MAX_AVERAGE_SAMPLES: usize = 10_000;
 ///    on it — the gravity torques of what the motors must carry (`gravity_compensation`): `robot`
 ///    (default: the exoskeleton's own links, `exo7::robot`, so the weak wearer is not made to carry
 ///    4.35 kg of frame), `robot_and_arm` (the arm's weight too) or `none` (eq. 7 alone).
+/// 7. **Section 4** (`redundancy = "intention"`; the default `pseudo_inverse` is eq. 3, the paper's
+///    conventional method): the elbow and wrist intention of eqs. 9–16 from the same τ, their costs
+///    E_e, E_w and gradients in the seven angles, η of eq. 17 with k_e = `elbow_weight`, k_w =
+///    `wrist_weight` (default 1 − k_e), C_e = `elbow_cost_nm_rad`, C_w = `wrist_cost_nm_rad`, and
+///    τ_motor = κ(JᵀF + (I₇ − J⁺J)η) — eq. 8 made type-consistent in joint torques
+///    (`impedance/intention.rs` has the derivation, M_e, M_w and the measured accelerations, q̈ from the
+///    encoder rates low-passed with `acceleration_time_constant_s`).
 ///
 /// The defaults (paper silent): N_f = 10 (10 ms at 1 kHz; the EMG RMS of eq. 1 already averages
 /// 200 ms), K_t = 100 N/m, B_t = 20 N·s/m, K_r = 2 N·m/rad, B_r = 0.2 N·m·s/rad — for the default
@@ -76,7 +81,11 @@ pub const MAX_AVERAGE_SAMPLES: usize = 10_000;
 /// - out `desired_acceleration` (f64 × 6: m/s², rad/s²): Ẍ_d of eq. 5;
 /// - out `reference_error` (f64 × 6: m, rad): X_d − X;
 /// - out `gains` (f64 × 2: translational, rotational): the fuzzy scales s_t, s_r;
-/// - out `holding` (bool × 1): the controller held this tick.
+/// - out `holding` (bool × 1): the controller held this tick;
+/// - out `null_space` (f64 × 9: cost_elbow, cost_wrist N·m·rad; elbow_desired, elbow_measured,
+///   elbow_error — |Ẍ_{e,d}|, |Ẍ_e|, |Ẍ_{e,d} − Ẍ_e| —; the same three for the wrist; eta_norm |η|
+///   N·m): the section 4 term, published only with `redundancy = "intention"`;
+/// - out `null_torque` (f64 × 7, N·m): (I₇ − J⁺J)η (before κ), likewise.
 pub struct Impedance {
     ports: ImpedancePorts,
     law: ImpedanceLaw,
@@ -93,209 +102,8 @@ pub struct ImpedancePorts {
     reference_error: Output,
     gains: Output,
     holding: BoolOutput,
-}
-
-/// What the motors' gravity compensation carries.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum GravityCompensation {
-    Robot,
-    RobotAndArm,
-    None,
-}
-
-#[derive(Debug, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ImpedanceParams {
-    /// κ of eq. 7. Default 1.4 (the paper's experiments); 0 to 10.
-    #[serde(default = "default_kappa")]
-    pub assist_rate: f64,
-    /// N_f of eq. 4, control ticks. Default 10; 1 to 10000.
-    #[serde(default = "default_average")]
-    pub average_samples: usize,
-    /// K_t, N/m. Default 100; 0 to 1e5.
-    #[serde(default = "default_k_t")]
-    pub stiffness_n_m: f64,
-    /// K_r, N·m/rad. Default 2; 0 to 1e4.
-    #[serde(default = "default_k_r")]
-    pub stiffness_nm_rad: f64,
-    /// B_t, N·s/m. Default 20; 0 to 1e4.
-    #[serde(default = "default_b_t")]
-    pub damping_ns_m: f64,
-    /// B_r, N·m·s/rad. Default 0.2; 0 to 1e3.
-    #[serde(default = "default_b_r")]
-    pub damping_nms_rad: f64,
-    /// Scale B and K with the posture by fuzzy reasoning. Default true.
-    #[serde(default = "default_true")]
-    pub fuzzy_gains: bool,
-    /// T of the reference's leak towards the hand, s. Default 0.1; 0.005 to 100.
-    #[serde(default = "default_t")]
-    pub reference_time_constant_s: f64,
-    /// e_max, m. Default 0.05; 0 to 1.
-    #[serde(default = "default_e")]
-    pub max_position_error_m: f64,
-    /// φ_max, rad. Default 0.3; 0 to π.
-    #[serde(default = "default_phi")]
-    pub max_orientation_error_rad: f64,
-    /// v_max of the reference, m/s. Default 1; 0 to 10.
-    #[serde(default = "default_v")]
-    pub max_speed_m_s: f64,
-    /// ω_max of the reference, rad/s. Default 3; 0 to 50.
-    #[serde(default = "default_w")]
-    pub max_angular_speed_rad_s: f64,
-    /// λ of eq. 3's damped pseudo-inverse, m. Default 0.001; 0 to 1.
-    #[serde(default = "default_lambda")]
-    pub pinv_damping_m: f64,
-    /// `robot` (default), `robot_and_arm` or `none`.
-    #[serde(default = "default_gravity_compensation")]
-    pub gravity_compensation: GravityCompensation,
-    /// The wearer's stature, m. Default 1.70; 0.5 to 2.5.
-    #[serde(default = "default_stature")]
-    pub stature_m: f64,
-    /// The wearer's body mass, kg. Default 69.6; 10 to 300.
-    #[serde(default = "default_body_mass")]
-    pub body_mass_kg: f64,
-    /// [upper arm, forearm, hand] lengths, m, instead of the stature's; each 0.01 to 1.
-    #[serde(default)]
-    pub segment_lengths_m: Option<[f64; 3]>,
-    /// Gravity in Σ₀, m/s². Default [0, −9.81, 0]; each component at most 100 in size.
-    #[serde(default = "default_gravity")]
-    pub gravity_m_s2: [f64; 3],
-}
-
-fn default_kappa() -> f64 {
-    1.4
-}
-fn default_average() -> usize {
-    10
-}
-fn default_k_t() -> f64 {
-    100.0
-}
-fn default_k_r() -> f64 {
-    2.0
-}
-fn default_b_t() -> f64 {
-    20.0
-}
-fn default_b_r() -> f64 {
-    0.2
-}
-fn default_true() -> bool {
-    true
-}
-fn default_t() -> f64 {
-    0.1
-}
-fn default_e() -> f64 {
-    0.05
-}
-fn default_phi() -> f64 {
-    0.3
-}
-fn default_v() -> f64 {
-    1.0
-}
-fn default_w() -> f64 {
-    3.0
-}
-fn default_lambda() -> f64 {
-    1e-3
-}
-fn default_gravity_compensation() -> GravityCompensation {
-    GravityCompensation::Robot
-}
-fn default_stature() -> f64 {
-    DEFAULT_STATURE_M
-}
-fn default_body_mass() -> f64 {
-    (DEFAULT_BODY_MASS_KG * 10.0).round() / 10.0
-}
-fn default_gravity() -> [f64; 3] {
-    [0.0, -9.81, 0.0]
-}
-
-fn check(p: &ImpedanceParams) -> Result<(), BuildError> {
-    within("assist_rate", p.assist_rate, 0.0, 10.0)?;
-    if p.average_samples == 0 || p.average_samples > MAX_AVERAGE_SAMPLES {
-        return Err(BuildError::param(
-            "average_samples",
-            format!(
-                "must be from 1 to {MAX_AVERAGE_SAMPLES}, not {}",
-                p.average_samples
-            ),
-        ));
-    }
-    within("stiffness_n_m", p.stiffness_n_m, 0.0, 1e5)?;
-    within("stiffness_nm_rad", p.stiffness_nm_rad, 0.0, 1e4)?;
-    within("damping_ns_m", p.damping_ns_m, 0.0, 1e4)?;
-    within("damping_nms_rad", p.damping_nms_rad, 0.0, 1e3)?;
-    within(
-        "reference_time_constant_s",
-        p.reference_time_constant_s,
-        0.005,
-        100.0,
-    )?;
-    within("max_position_error_m", p.max_position_error_m, 0.0, 1.0)?;
-    within(
-        "max_orientation_error_rad",
-        p.max_orientation_error_rad,
-        0.0,
-        std::f64::consts::PI,
-    )?;
-    within("max_speed_m_s", p.max_speed_m_s, 0.0, 10.0)?;
-    within(
-        "max_angular_speed_rad_s",
-        p.max_angular_speed_rad_s,
-        0.0,
-        50.0,
-    )?;
-    within("pinv_damping_m", p.pinv_damping_m, 0.0, 1.0)?;
-    for (i, g) in p.gravity_m_s2.iter().enumerate() {
-        within(&format!("gravity_m_s2[{i}]"), *g, -100.0, 100.0)?;
-    }
-    wearer_lengths(p.stature_m, p.body_mass_kg, p.segment_lengths_m).map(|_| ())
-}
-
-/// The law's settings for checked params at the control period `dt` (s).
-pub fn settings(p: &ImpedanceParams, dt: f64) -> Result<LawSettings, BuildError> {
-    let lengths = wearer_lengths(p.stature_m, p.body_mass_kg, p.segment_lengths_m)?;
-    let exo = Exo7::new(lengths);
-    let g = Vector3::from(p.gravity_m_s2);
-    let inertia_chain = robot_and_arm_chain(&lengths, p.body_mass_kg, g);
-    let gravity_chain = match p.gravity_compensation {
-        GravityCompensation::Robot => Some(exo.chain(&robot_bodies(&lengths), &ARMATURE_KGM2, g)),
-        GravityCompensation::RobotAndArm => Some(inertia_chain),
-        GravityCompensation::None => None,
-    };
-    let (kt, kr, bt, br) = (
-        p.stiffness_n_m,
-        p.stiffness_nm_rad,
-        p.damping_ns_m,
-        p.damping_nms_rad,
-    );
-    Ok(LawSettings {
-        fuzzy: match p.fuzzy_gains {
-            true => FuzzyGains::for_chain(&inertia_chain, &exo),
-            false => FuzzyGains::unity(),
-        },
-        exo,
-        inertia_chain,
-        gravity_chain,
-        assist_rate: p.assist_rate,
-        average_samples: p.average_samples,
-        stiffness: Vector6::new(kt, kt, kt, kr, kr, kr),
-        damping: Vector6::new(bt, bt, bt, br, br, br),
-        reference: ReferenceLimits {
-            time_constant_s: p.reference_time_constant_s,
-            max_position_error_m: p.max_position_error_m,
-            max_orientation_error_rad: p.max_orientation_error_rad,
-            max_speed_m_s: p.max_speed_m_s,
-            max_angular_speed_rad_s: p.max_angular_speed_rad_s,
-        },
-        pinv_damping: p.pinv_damping_m,
-        dt,
-    })
+    null_space: Output,
+    null_torque: Output,
 }
 
 impl ComponentKind for Impedance {
@@ -309,7 +117,7 @@ impl ComponentKind for Impedance {
         p: &ImpedanceParams,
         cx: &mut DeclareContext<'_>,
     ) -> Result<ImpedancePorts, BuildError> {
-        check(p)?;
+        params::check(p)?;
         let six = |cx: &mut DeclareContext<'_>, name, channels: &[&str], doc| {
             cx.named_output(name, channels, doc)
         };
@@ -342,6 +150,12 @@ impl ComponentKind for Impedance {
                 "fuzzy scales of B, K",
             ),
             holding: cx.bool_output("holding", 1, "held: stale or non-finite encoders"),
+            null_space: cx.named_output(
+                "null_space",
+                &NULL_SPACE_COLUMNS,
+                "section 4: E_e, E_w, |Ẍ_d|, |Ẍ|, |Ẍ_d − Ẍ| of elbow and wrist, |η|",
+            ),
+            null_torque: cx.output("null_torque", 7, "(I₇ − J⁺J)η, N·m, before κ"),
         })
     }
 
@@ -370,6 +184,8 @@ impl Component for Impedance {
                 ports.desired_acceleration,
                 ports.reference_error,
                 ports.gains,
+                ports.null_space,
+                ports.null_torque,
             ] {
                 ctx.skip(o);
             }
@@ -391,9 +207,49 @@ impl Component for Impedance {
         ctx.write(ports.reference_error, out.pose_error.as_slice());
         ctx.write(ports.gains, &out.scales);
         ctx.write_bool(ports.holding, 0, false);
+        match &out.null_space {
+            Some(n) => {
+                ctx.write(ports.null_space, &null_space_row(n));
+                ctx.write(ports.null_torque, n.torque.as_slice());
+            }
+            None => {
+                ctx.skip(ports.null_space);
+                ctx.skip(ports.null_torque);
+            }
+        }
         Ok(())
     }
 }
 
+/// The channels of the `null_space` output.
+pub const NULL_SPACE_COLUMNS: [&str; 9] = [
+    "cost_elbow",
+    "cost_wrist",
+    "elbow_desired",
+    "elbow_measured",
+    "elbow_error",
+    "wrist_desired",
+    "wrist_measured",
+    "wrist_error",
+    "eta_norm",
+];
+
+fn null_space_row(n: &intention::NullSpaceOutput) -> [f64; 9] {
+    let (e, w) = (&n.elbow, &n.wrist);
+    [
+        e.value,
+        w.value,
+        e.desired.norm(),
+        e.measured.norm(),
+        (e.desired - e.measured).norm(),
+        w.desired.norm(),
+        w.measured.norm(),
+        (w.desired - w.measured).norm(),
+        n.eta.norm(),
+    ]
+}
+
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_intention;

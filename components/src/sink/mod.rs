@@ -2,6 +2,7 @@
 
 pub mod clik_scorer;
 pub mod csv_recorder;
+pub mod exo_comparison;
 pub mod exo_plots;
 pub mod exo_scorer;
 pub mod joint_profiles;
