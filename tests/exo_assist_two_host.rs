@@ -138,3 +138,81 @@ fn when_the_acquisition_host_dies_the_robot_runs_on_the_force_sensors_and_says_s
     assert!(!table.contains("monitor non-finite refused"), "{table}");
     assert!(!table.contains("non-finite hand"), "{table}");
 }
+
+const WALL: [&str; 6] = [
+    "--clock",
+    "wall",
+    "--max-overruns",
+    "100",
+    "--max-lateness",
+    "1 h",
+];
+
+/// The acquisition host killed and restarted: the robot runs on the F/T sensors while the EMG side
+/// is stale, and takes the EMG side back once the restarted host publishes again — it is stale for
+/// less than the whole time since the loss.
+#[test]
+#[ignore = "open (issue 18): after a restart of either host of this graph the robot's EMG side stays stale; not yet understood"]
+fn when_the_acquisition_host_restarts_the_robot_takes_its_emg_back() {
+    let dir = test_dir("exo-assist-restart-acquisition");
+    let graph = relocate("exo_assist_two_host.toml", &dir, free_port(), "6 s");
+    // The task's hold lasts the whole run, so every tick is scored.
+    let text = std::fs::read_to_string(&graph).unwrap();
+    std::fs::write(&graph, text.replace("hold_s = 0.1", "hold_s = 8.0")).unwrap();
+    let mut robot = spawn_host(&graph, "robot", &WALL);
+    let mut acquisition = spawn_host(&graph, "acquisition", &WALL);
+    let present = robot.wait_stderr("host `acquisition` is present", Duration::from_secs(30));
+    assert!(present.is_some(), "{}", robot.stderr_text());
+    std::thread::sleep(Duration::from_millis(1200));
+    acquisition.kill();
+    let lost = robot.wait_stderr("host `acquisition` was lost", Duration::from_secs(30));
+    assert!(lost.is_some(), "{}", robot.stderr_text());
+    let mut again = spawn_host(&graph, "acquisition", &WALL);
+    again.finish_ok(Duration::from_secs(120));
+    assert_eq!(robot.finish(Duration::from_secs(120)).code(), Some(4));
+    assert!(robot.stderr_text().contains("host `acquisition` is back"));
+
+    let lost_at = graph_time_of(&robot.stderr_text(), "was lost");
+    let joined_at = graph_time_of(&again.stderr_text(), "joins a run under way");
+    let table = std::fs::read_to_string(dir.join("table.md")).expect("the robot's table");
+    let stale = stale_ticks(&table) as f64;
+    let since_loss = (6.0 - lost_at) * 1000.0;
+    let after_rejoin = (6.0 - joined_at) * 1000.0;
+    assert!(
+        stale < since_loss - 0.5 * after_rejoin,
+        "stale on {stale} of the {since_loss} ticks since the loss at {lost_at} s; rejoined at \
+         {joined_at} s:\n{table}"
+    );
+    assert!(!table.contains("monitor non-finite refused"), "{table}");
+}
+
+/// The robot host (the wearer, the exoskeleton, the controller) killed and restarted: it joins the
+/// run under way and runs to the end, its EMG side fed by the acquisition host that kept running,
+/// with nothing non-finite reaching the motors.
+#[test]
+#[ignore = "open (issue 18): after a restart of either host of this graph the robot's EMG side stays stale; not yet understood"]
+fn when_the_robot_host_restarts_it_joins_the_run_and_assists_again() {
+    let dir = test_dir("exo-assist-restart-robot");
+    let graph = relocate("exo_assist_two_host.toml", &dir, free_port(), "5 s");
+    let mut robot = spawn_host(&graph, "robot", &WALL);
+    let mut acquisition = spawn_host(&graph, "acquisition", &WALL);
+    let present = acquisition.wait_stderr("host `robot` is present", Duration::from_secs(30));
+    assert!(present.is_some(), "{}", acquisition.stderr_text());
+    std::thread::sleep(Duration::from_millis(1200));
+    robot.kill();
+    let lost = acquisition.wait_stderr("host `robot` was lost", Duration::from_secs(30));
+    assert!(lost.is_some(), "{}", acquisition.stderr_text());
+    let mut again = spawn_host(&graph, "robot", &WALL);
+    again.finish_ok(Duration::from_secs(120));
+    assert_eq!(acquisition.finish(Duration::from_secs(120)).code(), Some(4));
+    assert!(acquisition.stderr_text().contains("host `robot` is back"));
+    let joined_at = graph_time_of(&again.stderr_text(), "joins a run under way");
+    let table = std::fs::read_to_string(dir.join("table.md")).expect("the restarted robot's table");
+    let its_ticks = (5.0 - joined_at) * 1000.0;
+    assert!(
+        (stale_ticks(&table) as f64) < 0.5 * its_ticks,
+        "the EMG side was stale for most of the restarted robot's {its_ticks} ticks:\n{table}"
+    );
+    assert!(!table.contains("monitor non-finite refused"), "{table}");
+    assert!(!table.contains("non-finite hand"), "{table}");
+}
