@@ -17,6 +17,7 @@ fn params(path: &str, columns: &[&str]) -> CsvReplayParams {
         time_column: "time_s".into(),
         columns: columns.iter().map(|c| c.to_string()).collect(),
         at_end: AtEnd::Hold,
+        ..CsvReplayParams::default()
     }
 }
 
