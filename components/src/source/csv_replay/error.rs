@@ -36,8 +36,8 @@ pub enum CsvFileError {
         time_s: f64,
     },
     #[error(
-        "`{path}` line {line}: time {time_s} s is beyond the {max_s} s (about 31 years) a replay's \
-         timeline holds"
+        "`{path}` line {line}: time {time_s:e} s is beyond the {max_s:e} s (about 31 years) a \
+         replay's timeline holds"
     )]
     TimeTooLate {
         path: PathBuf,

@@ -51,9 +51,14 @@ pub struct GridReport {
     pub max_late: Span,
 }
 
+/// `span` in seconds, as a file would write it (`1e-6`, not `1.0000000000000001e-6`).
+pub fn secs_of(span: Span) -> f64 {
+    span.as_nanos() as f64 / 1e9
+}
+
 /// The default tolerance at `rate`, s: [`DEFAULT_TOLERANCE_S`], at most a quarter period.
 pub fn default_tolerance_s(rate: Rate) -> f64 {
-    DEFAULT_TOLERANCE_S.min(rate.period().as_secs_f64() / 4.0)
+    DEFAULT_TOLERANCE_S.min(secs_of(rate.period()) / 4.0)
 }
 
 /// The tick of a row at `t`: the first tick at or after `t − tolerance`. A row within the tolerance
@@ -98,7 +103,8 @@ pub fn place_on_ticks(
     Ok(report)
 }
 
-/// The error for row `k`, which shares `tick` with row `k + 1`, with what would place it.
+/// The error for row `k`, which shares `tick` with row `k + 1` (the rows before it placed, none
+/// dropped), with what would place it.
 fn shared_tick(
     table: &RecordedTable,
     k: usize,
@@ -107,10 +113,12 @@ fn shared_tick(
     path: &Path,
 ) -> CsvFileError {
     let time = table.times[k];
-    let half_period = rate.period().as_secs_f64() / 2.0;
+    let half_period = secs_of(rate.period()) / 2.0;
     let previous_tick = rate.tick_time(rate.ticks_before(tick).saturating_sub(1));
     let needed_s = time.saturating_since(previous_tick).as_secs_f64();
-    let hint = if tick > Time::ZERO && needed_s < half_period {
+    // Rows before `k` already hold their ticks: the tick before must be free for the hint to help.
+    let previous_free = k == 0 || table.times[k - 1] < previous_tick;
+    let hint = if tick > Time::ZERO && needed_s < half_period && previous_free {
         format!(
             "if the file's times are rounded, `tick_tolerance_s = {:e}` (or more, below half \
              the period) places it on the tick before",
@@ -120,7 +128,7 @@ fn shared_tick(
         format!(
             "the file has rows closer together than the replay's period ({} s): run the replay at \
              the file's rate, or leave `unplaced_rows` at `drop`",
-            rate.period().as_secs_f64()
+            secs_of(rate.period())
         )
     };
     CsvFileError::SharedTick {

@@ -9,7 +9,7 @@ use myoflow_engine::{BuildError, Rate};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::grid::{default_tolerance_s, UnplacedRows};
+use super::grid::{default_tolerance_s, secs_of, UnplacedRows};
 use super::missing::MissingPolicy;
 use super::table::{ChosenColumn, RowTimes, TableSpec};
 
@@ -172,7 +172,7 @@ impl CsvReplayParams {
         self.check_missing()?;
         self.check_file_shape()?;
         let tolerance_s = self.tolerance_s(rate);
-        let half_period_s = rate.period().as_secs_f64() / 2.0;
+        let half_period_s = secs_of(rate.period()) / 2.0;
         if !(tolerance_s >= 0.0 && tolerance_s < half_period_s) {
             return Err(BuildError::param(
                 "tick_tolerance_s",

@@ -227,6 +227,7 @@ fn open_csv(path: &Path, has_header: bool) -> Result<csv::Reader<Bounded>, CsvFi
     Ok(csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .has_headers(has_header)
+        .flexible(!has_header)
         .from_reader(BoundedLines::new(UnixNewlines::new(file))))
 }
 
