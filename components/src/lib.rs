@@ -35,6 +35,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
+    reg.register::<sink::emg_report::EmgReport>()?;
     reg.register::<ik::pa10_planar::Pa10PlanarIk>()?;
     reg.register::<driver::pa10_sim::Pa10Sim>()?;
     reg.register::<driver::gripper_sim::GripperSim>()?;

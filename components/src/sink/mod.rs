@@ -1,6 +1,7 @@
 //! Sinks: components with no outputs that take signals out of a graph (files, displays).
 
 pub mod csv_recorder;
+pub mod emg_report;
 pub mod exo_plots;
 pub mod exo_scorer;
 pub mod reach_plots;
