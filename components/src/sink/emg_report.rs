@@ -150,7 +150,11 @@ impl ComponentKind for EmgReport {
         })
     }
 
-    fn build(p: &EmgReportParams, ports: EmgReportPorts, env: &BuildEnv) -> Result<Self, BuildError> {
+    fn build(
+        p: &EmgReportParams,
+        ports: EmgReportPorts,
+        env: &BuildEnv,
+    ) -> Result<Self, BuildError> {
         let row = 1 + 4 * p.channel_names.len();
         Ok(EmgReport {
             ports,
@@ -191,7 +195,10 @@ impl Component for EmgReport {
             );
         }
         self.write().map_err(|e| {
-            ComponentError::failed(format!("writing the report in `{}`: {e}", self.dir.display()))
+            ComponentError::failed(format!(
+                "writing the report in `{}`: {e}",
+                self.dir.display()
+            ))
         })
     }
 }
@@ -201,17 +208,29 @@ impl EmgReport {
     fn series(&self, signal: usize, ch: usize) -> Vec<f64> {
         let n = self.names.len();
         let column = 1 + signal * n + ch;
-        self.record.chunks_exact(1 + 4 * n).map(|r| r[column]).collect()
+        self.record
+            .chunks_exact(1 + 4 * n)
+            .map(|r| r[column])
+            .collect()
     }
 
     fn write(&self) -> Result<(), Box<dyn std::error::Error>> {
-        let t: Vec<f64> = self.record.chunks_exact(1 + 4 * self.names.len()).map(|r| r[0]).collect();
+        let t: Vec<f64> = self
+            .record
+            .chunks_exact(1 + 4 * self.names.len())
+            .map(|r| r[0])
+            .collect();
         let mut table = String::from(stats::HEADER);
         table.push('\n');
         let mut curves = Vec::with_capacity(self.names.len());
         for (ch, name) in self.names.iter().enumerate() {
             let [raw, filtered, envelope, rms] = [0, 1, 2, 3].map(|s| self.series(s, ch));
-            let series = ChannelSeries { raw: &raw, filtered: &filtered, envelope: &envelope, rms: &rms };
+            let series = ChannelSeries {
+                raw: &raw,
+                filtered: &filtered,
+                envelope: &envelope,
+                rms: &rms,
+            };
             table.push_str(&ChannelStats::of(&series, &t).row(name));
             table.push('\n');
             let points = |v: &[f64]| t.iter().copied().zip(v.iter().copied()).collect();

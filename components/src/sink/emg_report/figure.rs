@@ -20,7 +20,10 @@ const ORANGE: RGBColor = RGBColor(255, 127, 14);
 const BLUE: RGBColor = RGBColor(31, 119, 180);
 
 /// The SVG: channels in a grid two panels wide, each on the value range of its own filtered signal.
-pub fn svg(channels: &[ChannelCurves<'_>], unit: &str) -> Result<String, Box<dyn std::error::Error>> {
+pub fn svg(
+    channels: &[ChannelCurves<'_>],
+    unit: &str,
+) -> Result<String, Box<dyn std::error::Error>> {
     let rows = channels.len().div_ceil(2).max(1);
     let mut text = String::new();
     {
@@ -49,7 +52,13 @@ where
     DB::ErrorType: 'static,
 {
     let t = time_range(&c.filtered);
-    let y = value_range(c.filtered.iter().chain(&c.rms).chain(&c.envelope).map(|p| p.1));
+    let y = value_range(
+        c.filtered
+            .iter()
+            .chain(&c.rms)
+            .chain(&c.envelope)
+            .map(|p| p.1),
+    );
     let mut chart = ChartBuilder::on(area)
         .caption(c.name, ("sans-serif", 14))
         .margin(6)
@@ -62,8 +71,14 @@ where
         .y_desc(unit)
         .light_line_style(WHITE)
         .draw()?;
-    chart.draw_series(LineSeries::new(c.filtered.iter().copied(), GREY.stroke_width(1)))?;
-    chart.draw_series(LineSeries::new(c.envelope.iter().copied(), ORANGE.stroke_width(2)))?;
+    chart.draw_series(LineSeries::new(
+        c.filtered.iter().copied(),
+        GREY.stroke_width(1),
+    ))?;
+    chart.draw_series(LineSeries::new(
+        c.envelope.iter().copied(),
+        ORANGE.stroke_width(2),
+    ))?;
     chart.draw_series(LineSeries::new(c.rms.iter().copied(), BLUE.stroke_width(2)))?;
     Ok(())
 }

@@ -46,7 +46,13 @@ fn peak(x: &[f64]) -> (usize, f64) {
     x.iter()
         .copied()
         .enumerate()
-        .fold((0, f64::NEG_INFINITY), |best, (k, v)| if v > best.1 { (k, v) } else { best })
+        .fold((0, f64::NEG_INFINITY), |best, (k, v)| {
+            if v > best.1 {
+                (k, v)
+            } else {
+                best
+            }
+        })
 }
 
 impl ChannelStats {
@@ -127,6 +133,9 @@ mod tests {
                 rms_envelope_peak_s: 0.005, // the first of two equal peaks
             }
         );
-        assert_eq!(st.row("ch0"), "ch0,4,2,-1,5,1.5,1.25,9,2,0.8125,1.5,2.25,3,0.005");
+        assert_eq!(
+            st.row("ch0"),
+            "ch0,4,2,-1,5,1.5,1.25,9,2,0.8125,1.5,2.25,3,0.005"
+        );
     }
 }

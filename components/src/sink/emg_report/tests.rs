@@ -17,7 +17,8 @@ fn the_table_has_each_channels_statistics_over_the_ticks_raw_was_new() {
     let filtered = [[1.0, 0.5], [-2.0, 0.5], [2.0, -0.5], [0.0, 0.5]];
     for (k, x) in filtered.iter().enumerate() {
         let t = rate.tick_time(k as u64);
-        h.feed("raw", t, &[10.0 + k as f64, 0.0 - k as f64]).unwrap();
+        h.feed("raw", t, &[10.0 + k as f64, 0.0 - k as f64])
+            .unwrap();
         h.feed("filtered", t, x).unwrap();
         h.feed("envelope", t, &[x[0].abs(), x[1].abs()]).unwrap();
         h.feed("rms", t, &[k as f64, 1.0]).unwrap();
@@ -61,12 +62,22 @@ fn params_that_would_draw_nothing_or_allocate_without_bound_are_refused() {
         ),
     ];
     for (params, message) in cases {
-        let err = harness(&dir, &format!("dir = \"out\"\n{params}")).err().unwrap();
+        let err = harness(&dir, &format!("dir = \"out\"\n{params}"))
+            .err()
+            .unwrap();
         assert_eq!(&err, message);
     }
-    let long_unit = format!("dir = \"out\"\nchannel_names = [\"a\"]\nunit = \"{}\"", "u".repeat(33));
-    assert_eq!(harness(&dir, &long_unit).err().unwrap(), "param `unit` must be at most 32 bytes");
+    let long_unit = format!(
+        "dir = \"out\"\nchannel_names = [\"a\"]\nunit = \"{}\"",
+        "u".repeat(33)
+    );
+    assert_eq!(
+        harness(&dir, &long_unit).err().unwrap(),
+        "param `unit` must be at most 32 bytes"
+    );
     dir.write("file", "x");
-    let err = harness(&dir, "dir = \"file\"\nchannel_names = [\"a\"]").err().unwrap();
+    let err = harness(&dir, "dir = \"file\"\nchannel_names = [\"a\"]")
+        .err()
+        .unwrap();
     assert!(err.ends_with("is a file; name a directory"), "{err}");
 }
