@@ -132,10 +132,16 @@ fn at_mut<'a>(value: &'a mut toml::Value, path: &[String]) -> &'a mut toml::Valu
         })
 }
 
-/// The params with their output files moved into `scratch` and nothing printed.
-fn quiet(params: &toml::Table, scratch: &Path) -> toml::Table {
+/// Kinds whose `path` is a file they read, not one they write.
+const READS_PATH: [&str; 1] = ["source.csv_replay"];
+
+/// The params of a `kind` with their output files moved into `scratch` and nothing printed.
+fn quiet(kind: &str, params: &toml::Table, scratch: &Path) -> toml::Table {
     let mut p = params.clone();
     for (key, file) in [("path", "out.csv"), ("table_path", "table.md"), ("dir", "")] {
+        if key == "path" && READS_PATH.contains(&kind) {
+            continue;
+        }
         if p.contains_key(key) {
             let to = scratch.join(file).to_string_lossy().into_owned();
             p.insert(key.into(), toml::Value::String(to));
@@ -220,7 +226,7 @@ fn no_kind_panics_on_hostile_params() {
         if !base.graph.ends_with("defaults.toml") {
             // The shipped params load and run, also with every default written out (else the cases
             // start from the shipped params alone): each case changes one value of a valid start.
-            let ran = |p: &toml::Table| try_one(&base, &quiet(p, &scratch), &registry);
+            let ran = |p: &toml::Table| try_one(&base, &quiet(&base.kind, p, &scratch), &registry);
             let full = over(&defaults(&registry, &base.kind), &base.params);
             assert_eq!(
                 ran(&base.params),
@@ -235,7 +241,7 @@ fn no_kind_panics_on_hostile_params() {
         }
         for (label, params) in variants(&base.params) {
             cases += 1;
-            match try_one(&base, &quiet(&params, &scratch), &registry) {
+            match try_one(&base, &quiet(&base.kind, &params, &scratch), &registry) {
                 Ok(Outcome::Ran) => ran += 1,
                 Ok(Outcome::Refused(_)) => {}
                 Err(why) => failures.push(format!(

@@ -175,7 +175,8 @@ impl Component for EmgReport {
         if !ctx.has_new(p.raw) || inputs.iter().any(|&i| ctx.stamp(i).is_none()) {
             return Ok(());
         }
-        if self.record.len() == self.record.capacity() {
+        let row = 1 + 4 * self.names.len();
+        if self.record.len() >= self.max_samples * row {
             self.dropped += 1;
             return Ok(());
         }
