@@ -91,7 +91,7 @@ fn the_recording_is_conditioned_and_summarised_as_a_direct_computation_gives() {
         .map(|l| l.split(',').collect())
         .collect();
     assert_eq!(table.len(), 8);
-    for ch in 0..8 {
+    for (ch, row) in table.iter().enumerate() {
         let raw = column(&rows, ch);
         let x = sosfilt(&high, &raw);
         let rectified: Vec<f64> = x.iter().map(|v| v.abs()).collect();
@@ -111,7 +111,7 @@ fn the_recording_is_conditioned_and_summarised_as_a_direct_computation_gives() {
                 ch + 1
             );
         }
-        check_row(&table[ch], ch, &raw, &x, &envelope, &rms);
+        check_row(row, ch, &raw, &x, &envelope, &rms);
     }
 }
 
