@@ -35,7 +35,6 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
-    reg.register::<sink::emg_report::EmgReport>()?;
     reg.register::<ik::pa10_planar::Pa10PlanarIk>()?;
     reg.register::<driver::pa10_sim::Pa10Sim>()?;
     reg.register::<driver::gripper_sim::GripperSim>()?;
@@ -47,6 +46,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<sink::reach_plots::ReachPlots>()?;
     reg.register::<sink::exo_scorer::ExoScorer>()?;
     reg.register::<sink::exo_plots::ExoPlots>()?;
+    reg.register::<sink::emg_report::EmgReport>()?;
     reg.register::<math::concat::Concat>()?;
     reg.register::<source::simulated_arm_motion::SimulatedArmMotion>()?;
     reg.register::<estimator::arm_angles_from_trackers::ArmAnglesFromTrackers>()?;
