@@ -21,7 +21,9 @@ pub struct ChannelStats {
     pub raw_max: f64,
     /// Of the filtered signal x over the run: RMS √(Σx²/n), mean absolute value Σ|x|/n, waveform
     /// length Σ|x_k − x_{k−1}|, zero crossings (k with x_{k−1}·x_k < 0) — the time-domain features
-    /// of Hudgins et al. (1993) and Phinyomark et al. (2012), over the whole run instead of windows.
+    /// of Hudgins, Parker & Scott (1993, IEEE Trans. Biomed. Eng. 40(1)) and Phinyomark et al. (2012,
+    /// Expert Syst. Appl. 39(8)), over the whole run instead of windows, and ZC without the amplitude
+    /// threshold Hudgins adds against noise (a threshold depends on the recording's noise floor).
     pub rms: f64,
     pub mav: f64,
     pub wl: f64,
