@@ -128,6 +128,12 @@ fn main() {
         1.0,
     );
     assert_eq!(teleop, 0, "allocations in the experiment's ticks after 1 s");
+    let recording = allocations_after(
+        "emg_recording.toml",
+        |t| t.replace("../out/emg_recording", "../out/emg_recording_allocations"),
+        0.5,
+    );
+    assert_eq!(recording, 0, "allocations in the real recording's ticks after 0.5 s");
     let exo = exo_controller_allocations();
     assert_eq!(
         exo, 0,
