@@ -133,13 +133,16 @@ fn main() {
         |t| t.replace("../out/emg_recording", "../out/emg_recording_allocations"),
         0.5,
     );
-    assert_eq!(recording, 0, "allocations in the real recording's ticks after 0.5 s");
+    assert_eq!(
+        recording, 0,
+        "allocations in the real recording's ticks after 0.5 s"
+    );
     let exo = exo_controller_allocations();
     assert_eq!(
         exo, 0,
         "allocations in the exoskeleton controller's ticks after 0.3 s"
     );
-    println!("allocations: the demo's and the teleoperation experiment's ticks after 1 s, and the exoskeleton controller's after 0.3 s, allocate nothing");
+    println!("allocations: the demo's and the teleoperation experiment's ticks after 1 s, the real recording's after 0.5 s, and the exoskeleton controller's after 0.3 s, allocate nothing");
 }
 
 /// The exoskeleton's controller chain (issue 10) on `driver.exo_sim`: 16 EMG channels at 2 kHz
