@@ -162,17 +162,19 @@ fn forge(session: &Session) {
     session.put(SRC_KEY, forged).wait().expect("put");
 }
 
-/// Waits for `p` to end: successfully, or with status 4 only because zenoh's TLS link dropped and
-/// came back (zenoh 1.10.2 reads and writes one rustls connection from two tasks at once, which now
-/// and then fails a write with "handshake not complete" and closes the link; it reconnects within
-/// tens of milliseconds and myoflow reports the loss). Refused frames would also give status 4:
-/// those fail the test.
+/// Waits for `p` to end: successfully, or with status 4 only because zenoh's TLS link dropped (zenoh
+/// 1.10.2 reads and writes one rustls connection from two tasks at once, which now and then fails a
+/// write with "handshake not complete" and closes the link; it reconnects within tens of
+/// milliseconds unless the run ends first, and myoflow reports the loss). Frames that did not
+/// decode or were refused would also give status 4: those fail the test.
 fn finish_despite_tls_reconnects(p: &mut Proc) {
     let status = p.finish(Duration::from_secs(30));
     let stderr = p.stderr_text();
-    let reconnected =
-        status.code() == Some(4) && stderr.contains("is back") && !stderr.contains("refused");
-    assert!(status.success() || reconnected, "{status}:\n{stderr}");
+    let only_losses = ["did not decode", "refused", "resynchronisations"]
+        .iter()
+        .all(|alarm| !stderr.contains(alarm));
+    let link_dropped = status.code() == Some(4) && stderr.contains("was lost") && only_losses;
+    assert!(status.success() || link_dropped, "{status}:\n{stderr}");
 }
 
 fn wait_until(what: &str, timeout: Duration, done: impl Fn() -> bool) {

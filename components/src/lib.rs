@@ -48,6 +48,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<sink::exo_scorer::ExoScorer>()?;
     reg.register::<sink::exo_comparison::ExoComparison>()?;
     reg.register::<sink::exo_plots::ExoPlots>()?;
+    reg.register::<sink::emg_report::EmgReport>()?;
     reg.register::<math::concat::Concat>()?;
     reg.register::<source::simulated_arm_motion::SimulatedArmMotion>()?;
     reg.register::<estimator::arm_angles_from_trackers::ArmAnglesFromTrackers>()?;
