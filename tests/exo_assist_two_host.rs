@@ -97,7 +97,11 @@ fn the_split_experiment_measures_what_the_one_process_experiment_measures() {
 }
 
 /// The number before " tick" in the table's staleness paragraph.
+/// The ticks the robot's table says the EMG side was stale (0 when it says "never stale").
 fn stale_ticks(table: &str) -> u64 {
+    if table.contains("never stale") {
+        return 0;
+    }
     let (_, after) = table
         .split_once("stale on ")
         .unwrap_or_else(|| panic!("{table}"));
@@ -152,7 +156,7 @@ const WALL: [&str; 6] = [
 /// is stale, and takes the EMG side back once the restarted host publishes again — it is stale for
 /// less than the whole time since the loss.
 #[test]
-#[ignore = "open (issue 18): after a restart of either host of this graph the robot's EMG side stays stale; not yet understood"]
+#[ignore = "needs a release build: in debug the acquisition host cannot run 16 channels at 2 kHz in real time, so the EMG side is stale from the start; run with `cargo test --release --test exo_assist_two_host -- --ignored`"]
 fn when_the_acquisition_host_restarts_the_robot_takes_its_emg_back() {
     let dir = test_dir("exo-assist-restart-acquisition");
     let graph = relocate("exo_assist_two_host.toml", &dir, free_port(), "6 s");
@@ -190,7 +194,7 @@ fn when_the_acquisition_host_restarts_the_robot_takes_its_emg_back() {
 /// run under way and runs to the end, its EMG side fed by the acquisition host that kept running,
 /// with nothing non-finite reaching the motors.
 #[test]
-#[ignore = "open (issue 18): after a restart of either host of this graph the robot's EMG side stays stale; not yet understood"]
+#[ignore = "needs a release build: in debug the acquisition host cannot run 16 channels at 2 kHz in real time, so the EMG side is stale from the start; run with `cargo test --release --test exo_assist_two_host -- --ignored`"]
 fn when_the_robot_host_restarts_it_joins_the_run_and_assists_again() {
     let dir = test_dir("exo-assist-restart-robot");
     let graph = relocate("exo_assist_two_host.toml", &dir, free_port(), "5 s");
