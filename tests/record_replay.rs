@@ -302,3 +302,125 @@ fn a_replay_refuses_a_component_that_was_not_recorded_or_a_different_rate() {
         "{err}"
     );
 }
+
+/// A `sink.record` block recording the subject's five used outputs, at the subject's rate (so
+/// the file ends where the subject's outputs end).
+const SUBJECT_RECORDER: &str = r#"
+[components.subject_recorder]
+kind = "sink.record"
+rate = "1 kHz"
+params = { path = "subject.mcap", inputs = [
+    { name = "emg", width = 4 }, { name = "tracker", width = 3 }, { name = "hand", width = 2 },
+    { name = "protocol", width = 4 }, { name = "reach_line", width = 2 },
+] }
+inputs = { emg = "subject.emg", tracker = "subject.tracker", hand = "subject.hand", protocol = "subject.protocol", reach_line = "subject.reach_line" }
+"#;
+
+/// Every sample of every channel of `path`, by topic, as stamps and value bits.
+fn samples_of(path: &Path) -> BTreeMap<String, Vec<(u64, Vec<u64>)>> {
+    let rec = Recording::read(path, None).expect("the recording reads");
+    rec.ports
+        .iter()
+        .map(|p| {
+            let samples = (0..p.len())
+                .map(|k| (p.times[k], p.sample(k).iter().map(|x| x.to_bits()).collect()))
+                .collect();
+            (p.info.topic(), samples)
+        })
+        .collect()
+}
+
+/// `sink.record` in a graph records the signals it is linked to — every sample at its stamp, the
+/// 30 Hz tracker's too — named after their producer: the same channels, samples and
+/// metadata as `--record-only` of those outputs, so the subject replays from it and the
+/// teleoperation tables come out byte-identical.
+#[test]
+fn a_record_sink_records_its_signals_as_run_record_does_and_replays() {
+    let live_dir = test_dir("sink-live");
+    let live = teleop_graph(&live_dir, None);
+    let mut text_of_graph = std::fs::read_to_string(&live).unwrap();
+    text_of_graph.push_str(SUBJECT_RECORDER);
+    std::fs::write(&live, text_of_graph).unwrap();
+    let reference = live_dir.join("reference.mcap");
+    let out = myoflow(&[
+        "run",
+        live.to_str().unwrap(),
+        "--duration",
+        DURATION,
+        "--record",
+        reference.to_str().unwrap(),
+        "--record-only",
+        "subject.emg,subject.tracker,subject.hand,subject.protocol,subject.reach_line",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+
+    let sunk = live_dir.join("subject.mcap");
+    let (a, b) = (samples_of(&sunk), samples_of(&reference));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        ["/subject/emg", "/subject/hand", "/subject/protocol", "/subject/reach_line", "/subject/tracker"]
+    );
+    assert_eq!(a["/subject/emg"].len(), 12_000, "every 1 kHz sample of 12 s");
+    assert!(a == b, "sink.record and --record-only hold different samples");
+    let (ra, rb) = (
+        Recording::read(&sunk, None).unwrap(),
+        Recording::read(&reference, None).unwrap(),
+    );
+    for (p, q) in ra.ports.iter().zip(&rb.ports) {
+        assert_eq!(p.info, q.info, "channel metadata of {}", p.info.topic());
+    }
+    assert_eq!(ra.component("subject"), rb.component("subject"));
+    assert_eq!(
+        ra.port("subject", "emg").unwrap().info.channels,
+        ["biceps", "triceps", "fcu", "ecu"]
+    );
+
+    let replay_dir = test_dir("sink-replay");
+    let block = format!(
+        "kind = \"source.replay\"\nrate = \"1 kHz\"\nparams = {{ path = \"{}\" }}",
+        sunk.display()
+    );
+    let replayed = teleop_graph(&replay_dir, Some(&block));
+    let out = myoflow(&["run", replayed.to_str().unwrap(), "--duration", DURATION]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let (a, b) = (files_in(&live_dir), files_in(&replay_dir));
+    assert!(a.contains_key("table.md"));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(bytes == &b[name], "{name} differs after replaying sink.record's file");
+    }
+}
+
+/// Refused at load, each at its key: no inputs, an input given twice, a directory; and at build
+/// two inputs fed by the same output.
+#[test]
+fn a_record_sink_refuses_what_it_cannot_record() {
+    let dir = test_dir("sink-refusals");
+    let graph = demo_graph(&dir);
+    let base = std::fs::read_to_string(&graph).unwrap();
+    let cases = [
+        ("inputs = []", "", "names no input"),
+        (
+            "inputs = [{ name = \"a\", width = 1 }, { name = \"a\", width = 1 }]",
+            "a = \"raw.out\"",
+            "given twice",
+        ),
+        (
+            "inputs = [{ name = \"a\", width = 1 }, { name = \"b\", width = 1 }]",
+            "a = \"raw.out\", b = \"raw.out\"",
+            "record it once",
+        ),
+    ];
+    for (inputs, links, expected) in cases {
+        let block = format!(
+            "\n[components.rec]\nkind = \"sink.record\"\nrate = \"10 Hz\"\nparams = {{ path = \"r.mcap\", {inputs} }}\ninputs = {{ {links} }}\n"
+        );
+        let path = dir.join("refused.toml");
+        std::fs::write(&path, format!("{base}{block}")).unwrap();
+        let out = myoflow(&["run", path.to_str().unwrap(), "--duration", "1 s"]);
+        let err = text(&out.stderr);
+        assert!(!out.status.success(), "{inputs}: accepted");
+        assert!(err.contains(expected), "{inputs}: {err}");
+        assert!(err.contains("refused.toml:"), "{inputs}: not located: {err}");
+    }
+}

@@ -34,6 +34,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<estimator::armax::ArmaxEstimator>()?;
     reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
+    reg.register::<sink::record::Record>()?;
     reg.register::<source::csv_replay::CsvReplay>()?;
     reg.register::<source::replay::Replay>()?;
     reg.register::<ik::pa10_planar::Pa10PlanarIk>()?;

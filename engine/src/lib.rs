@@ -37,7 +37,7 @@ pub mod time;
 pub mod transport;
 
 pub use component::{
-    BuildEnv, BuildError, Component, ComponentError, ComponentKind, DeclareContext, StartContext,
+    BuildEnv, BuildError, Component, InputSource, ComponentError, ComponentKind, DeclareContext, StartContext,
     StepContext, Window,
 };
 pub use graph::{load_file, load_str, Graph, GraphError, GraphErrors};

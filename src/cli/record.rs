@@ -4,8 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use myoflow_components::shared::recording::{ComponentInfo, InputInfo, Pace, PortInfo, Recorder};
-use myoflow_engine::port::InputMode;
+use myoflow_components::shared::recording::{ComponentInfo, Pace, PortInfo, Recorder};
 use myoflow_engine::{ClockMode, Graph, Runtime};
 
 /// Whether component `id`'s output `port` is one `only` selects (`component` or `component.port`;
@@ -42,20 +41,12 @@ pub fn start(
         if outputs.is_empty() {
             continue;
         }
-        components.push(component_info(c));
-        for o in outputs {
-            ports.push(PortInfo {
-                component: c.id.clone(),
-                kind: c.kind.clone(),
-                port: o.name.clone(),
-                elem: o.ty.elem,
-                width: o.ty.width,
-                rate: c.rate.fraction(),
-                channels: o.channels.clone(),
-                unit: o.unit.clone(),
-                doc: o.doc.clone(),
-            });
-        }
+        components.push(ComponentInfo::of(&c.id, &c.kind, c.rate, c.ports()));
+        ports.extend(
+            outputs
+                .into_iter()
+                .map(|o| PortInfo::of(&c.id, &c.kind, c.rate, o)),
+        );
     }
     for s in only {
         let (c, p) = s
@@ -86,26 +77,6 @@ pub fn start(
         )?;
     }
     Ok(recorder)
-}
-
-fn component_info(c: &myoflow_engine::graph::ComponentDecl) -> ComponentInfo {
-    ComponentInfo {
-        id: c.id.clone(),
-        kind: c.kind.clone(),
-        rate: c.rate.fraction(),
-        inputs: c
-            .ports()
-            .inputs
-            .iter()
-            .map(|i| InputInfo {
-                name: i.name.clone(),
-                elem: i.ty.elem,
-                width: i.ty.width,
-                window: i.mode == InputMode::Window,
-                required: i.required,
-            })
-            .collect(),
-    }
 }
 
 fn unix_now_ns() -> u128 {

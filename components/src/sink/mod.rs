@@ -2,6 +2,7 @@
 
 pub mod clik_scorer;
 pub mod csv_recorder;
+pub mod record;
 pub mod emg_report;
 pub mod exo_comparison;
 pub mod exo_plots;

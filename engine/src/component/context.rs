@@ -188,9 +188,15 @@ fn valid_port_name(name: &str) -> bool {
 pub struct StartContext<'a> {
     pub(crate) id: &'a str,
     pub(crate) rate: Rate,
+    pub(crate) clock: crate::time::ClockMode,
 }
 
 impl StartContext<'_> {
+    /// Whether the run is in simulated time (as fast as it goes; a component may wait on its own
+    /// work) or in wall-clock time (a component that waits makes the graph late).
+    pub fn clock(&self) -> crate::time::ClockMode {
+        self.clock
+    }
     pub fn id(&self) -> &str {
         self.id
     }

@@ -130,6 +130,26 @@ pub struct BuildEnv {
     pub seed: u64,
     /// The directory relative paths in params are resolved against (the graph file's directory).
     pub base_dir: PathBuf,
+    /// The graph's name (empty for a component built alone).
+    pub graph: String,
+    /// What feeds each of the component's linked inputs, in link order (empty for a component
+    /// built alone): for components that describe their inputs' origin, such as a recorder.
+    pub sources: Vec<InputSource>,
+}
+
+/// The output that feeds one input of a component, as the graph declared it.
+#[derive(Clone, Debug)]
+pub struct InputSource {
+    /// The input's name.
+    pub input: String,
+    /// The producing component's id, kind and rate.
+    pub component: String,
+    pub kind: String,
+    pub rate: Rate,
+    /// The producing output (its name, type, channel names and unit).
+    pub output: crate::port::OutputSpec,
+    /// Every port of the producing component.
+    pub ports: crate::port::PortList,
 }
 
 impl BuildEnv {
@@ -140,6 +160,8 @@ impl BuildEnv {
             rate,
             seed,
             base_dir: PathBuf::from("."),
+            graph: String::new(),
+            sources: Vec::new(),
         }
     }
     /// Resolves a path given in params against the graph file's directory.

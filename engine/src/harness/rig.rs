@@ -173,7 +173,7 @@ impl Rig {
     pub fn run_for(&mut self, span: Span) -> Result<(), RunError> {
         self.wire();
         if !std::mem::replace(&mut self.started, true) {
-            self.partition.start()?;
+            self.partition.start(ClockMode::Sim)?;
         }
         let end = self.now + span;
         self.partition

@@ -4,7 +4,7 @@
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use crate::component::BuildEnv;
+use crate::component::{BuildEnv, InputSource};
 use crate::graph::{Graph, GraphError, GraphErrors};
 use crate::plan::{Plan, PlannedLink};
 use crate::runtime::hosts;
@@ -49,6 +49,8 @@ pub(crate) fn build_component(
         rate: decl.rate,
         seed: component_seed(graph_seed, &decl.id),
         base_dir: graph.source.dir().to_path_buf(),
+        graph: graph.name.clone(),
+        sources: input_sources(graph, ci),
     };
     decl.declared.build(&env).map_err(|e| {
         Box::new(GraphError::Build {
@@ -58,6 +60,27 @@ pub(crate) fn build_component(
             message: e.to_string(),
         })
     })
+}
+
+/// What feeds each linked input of component `ci`.
+fn input_sources(graph: &Graph, ci: usize) -> Vec<InputSource> {
+    let decl = &graph.components[ci];
+    graph
+        .links
+        .iter()
+        .filter(|l| l.to.component == ci)
+        .map(|l| {
+            let from = &graph.components[l.from.component];
+            InputSource {
+                input: decl.ports().inputs[l.to.port].name.clone(),
+                component: from.id.clone(),
+                kind: from.kind.clone(),
+                rate: from.rate,
+                output: from.ports().outputs[l.from.port].clone(),
+                ports: from.ports().clone(),
+            }
+        })
+        .collect()
 }
 
 pub(crate) struct Assembly<'a> {

@@ -151,7 +151,7 @@ impl Partition {
                 node.stats.lateness_ns.get_or_insert_with(Default::default);
             }
         }
-        let started = self.start();
+        let started = self.start(mode);
         if started.is_err() {
             abort.store(true, Ordering::Relaxed);
         }
@@ -168,11 +168,12 @@ impl Partition {
         result.and(stopped)
     }
 
-    pub(crate) fn start(&mut self) -> Result<(), RunError> {
+    pub(crate) fn start(&mut self, clock: ClockMode) -> Result<(), RunError> {
         for node in &mut self.nodes {
             let mut ctx = StartContext {
                 id: &node.id,
                 rate: node.rate,
+                clock,
             };
             match catch_unwind(AssertUnwindSafe(|| node.component.start(&mut ctx))) {
                 Ok(Ok(())) => {}

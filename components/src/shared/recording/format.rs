@@ -15,7 +15,7 @@
 
 use std::collections::BTreeMap;
 
-use myoflow_engine::port::ElemType;
+use myoflow_engine::port::{ElemType, InputMode, OutputSpec, PortList};
 use myoflow_engine::Rate;
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +47,21 @@ pub struct PortInfo {
 }
 
 impl PortInfo {
+    /// Output `output` of component `component` (of `kind`, ticking at `rate`).
+    pub fn of(component: &str, kind: &str, rate: Rate, output: &OutputSpec) -> PortInfo {
+        PortInfo {
+            component: component.into(),
+            kind: kind.into(),
+            port: output.name.clone(),
+            elem: output.ty.elem,
+            width: output.ty.width,
+            rate: rate.fraction(),
+            channels: output.channels.clone(),
+            unit: output.unit.clone(),
+            doc: output.doc.clone(),
+        }
+    }
+
     pub fn topic(&self) -> String {
         format!("/{}/{}", self.component, self.port)
     }
@@ -132,6 +147,23 @@ pub struct ComponentInfo {
 }
 
 impl ComponentInfo {
+    /// Component `id` (of `kind`, ticking at `rate`) with the inputs of `ports`.
+    pub fn of(id: &str, kind: &str, rate: Rate, ports: &PortList) -> ComponentInfo {
+        let inputs = ports.inputs.iter().map(|i| InputInfo {
+            name: i.name.clone(),
+            elem: i.ty.elem,
+            width: i.ty.width,
+            window: i.mode == InputMode::Window,
+            required: i.required,
+        });
+        ComponentInfo {
+            id: id.into(),
+            kind: kind.into(),
+            rate: rate.fraction(),
+            inputs: inputs.collect(),
+        }
+    }
+
     pub fn to_metadata(&self) -> BTreeMap<String, String> {
         let mut m = BTreeMap::new();
         m.insert("id".into(), self.id.clone());
