@@ -142,7 +142,7 @@ fn main() {
     );
     let recording = allocations_after(
         "emg_recording.toml",
-        |t| t.replace("../out/emg_recording", "../out/emg_recording_allocations"),
+        |t| t.replace("{out}", "../out/emg_recording_allocations"),
         0.5,
     );
     assert_eq!(

@@ -14,13 +14,12 @@ use zenoh_support::*;
 fn relocate(graph: &str, out: &Path, port: Option<u16>) -> PathBuf {
     let graphs = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
     let text = std::fs::read_to_string(graphs.join(graph)).expect("the graph exists");
-    let stem = graph.trim_end_matches(".toml");
     let mut text = text
         .replace(
             "model = \"models/",
             &format!("model = \"{}/models/", graphs.display()),
         )
-        .replace(&format!("../out/{stem}"), &out.display().to_string());
+        .replace("{out}", &out.display().to_string());
     if let Some(port) = port {
         text = text.replace("127.0.0.1:7448", &format!("127.0.0.1:{port}"));
     }

@@ -43,7 +43,7 @@ fn run() -> Run {
     let path = Path::new("graphs/emg_recording.toml");
     let text = std::fs::read_to_string(path)
         .unwrap()
-        .replace("../out/emg_recording", "../out/emg_recording_test");
+        .replace("{out}", "../out/emg_recording_test");
     let registry = myoflow_components::builtin_registry();
     let graph = load_str(&text, path, &registry).unwrap_or_else(|e| panic!("{e}"));
     let plan = Plan::from_graph(&graph).unwrap();

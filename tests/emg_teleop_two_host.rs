@@ -17,17 +17,12 @@ fn relocate(graph: &str, out: &Path, port: u16) -> std::path::PathBuf {
     let graphs = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
     let name = Path::new(graph).file_name().unwrap().to_owned();
     let text = std::fs::read_to_string(graphs.join(&name)).expect("the graph exists");
-    let stem = Path::new(&name)
-        .file_stem()
-        .unwrap()
-        .to_string_lossy()
-        .into_owned();
     let text = text
         .replace(
             "model = \"models/",
             &format!("model = \"{}/models/", graphs.display()),
         )
-        .replace(&format!("../out/{stem}"), &out.display().to_string())
+        .replace("{out}", &out.display().to_string())
         .replace("tcp/127.0.0.1:7447", &format!("tcp/127.0.0.1:{port}"));
     let path = out.join(&name);
     std::fs::write(&path, text).expect("write the graph");

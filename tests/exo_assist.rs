@@ -51,7 +51,7 @@ fn run(name: &str, kappa: f64, gravity: &str) -> Run {
     let text = std::fs::read_to_string(path)
         .unwrap()
         .replace("print = true", "print = false")
-        .replace("../out/exo_assist", &out)
+        .replace("{out}", &out)
         .replace(r#"params = { internal_model = "arm" }"#, TASK)
         .replace(
             "duration = \"9.5 s\"",

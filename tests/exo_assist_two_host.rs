@@ -21,13 +21,12 @@ const TASK: &str = r#"params = { internal_model = "arm", task = { rest_s = 0.1, 
 fn relocate(graph: &str, out: &Path, port: u16, duration: &str) -> PathBuf {
     let graphs = Path::new(env!("CARGO_MANIFEST_DIR")).join("graphs");
     let text = std::fs::read_to_string(graphs.join(graph)).expect("the graph exists");
-    let stem = graph.trim_end_matches(".toml");
     let text = text
         .replace(
             "model = \"models/",
             &format!("model = \"{}/models/", graphs.display()),
         )
-        .replace(&format!("../out/{stem}"), &out.display().to_string())
+        .replace("{out}", &out.display().to_string())
         .replace("tcp/127.0.0.1:7448", &format!("tcp/127.0.0.1:{port}"))
         .replace(r#"params = { internal_model = "arm" }"#, TASK)
         .replace(

@@ -28,12 +28,11 @@ struct Run {
 /// ports `taps` tapped.
 fn run(graph: &str, name: &str, duration: &str, edits: &[(&str, &str)], taps: &[&str]) -> Run {
     let path = Path::new("graphs").join(graph);
-    let stem = graph.trim_end_matches(".toml");
     let out = format!("../out/exo_nullspace_test/{name}");
     let mut text = std::fs::read_to_string(&path)
         .unwrap()
         .replace("print = true", "print = false")
-        .replace(&format!("../out/{stem}"), &out);
+        .replace("{out}", &out);
     let start = text.find("duration = \"").unwrap();
     let end = start + text[start..].find('\n').unwrap();
     text.replace_range(start..end, &format!("duration = \"{duration}\""));

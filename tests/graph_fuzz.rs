@@ -236,10 +236,11 @@ fn shipped_graphs(dir: &Path) -> Vec<(PathBuf, String)> {
 
 #[test]
 fn mutated_shipped_graphs_end_in_an_error_or_a_clean_run_never_a_panic_or_a_hang() {
-    // The shipped graphs write `../out/…` from their folder, which is the scratch directory's here,
-    // wherever the target directory is: allowed, as `--allow-any-output-path` would.
+    // The shipped graphs write `{out}/…` and `../out/…` from their folder: here into the scratch
+    // directory, wherever the target directory is, allowed as `--allow-any-output-path` would.
     myoflow_engine::component::outputs::allow_outputs_anywhere(true);
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("graph-fuzz");
+    myoflow_engine::component::outputs::set_output_dir(&dir.join("out"));
     let _ = std::fs::remove_dir_all(&dir);
     let graphs = shipped_graphs(&dir);
     assert!(graphs.len() >= 4, "{graphs:?}");

@@ -39,7 +39,7 @@ fn teleop_graph(out: &Path, subject: Option<&str>) -> PathBuf {
             "model = \"models/",
             &format!("model = \"{}/models/", graphs.display()),
         )
-        .replace("../out/emg_teleop", &out.display().to_string())
+        .replace("{out}", &out.display().to_string())
         .replace("print = true", "print = false");
     if let Some(block) = subject {
         let live = "kind = \"source.simulated_arm_subject\"\nrate = \"1 kHz\"\nparams = { session = \"teleop\", protocol = { mvc_block = false } }";
@@ -323,7 +323,12 @@ fn samples_of(path: &Path) -> BTreeMap<String, Vec<(u64, Vec<u64>)>> {
         .iter()
         .map(|p| {
             let samples = (0..p.len())
-                .map(|k| (p.times[k], p.sample(k).iter().map(|x| x.to_bits()).collect()))
+                .map(|k| {
+                    (
+                        p.times[k],
+                        p.sample(k).iter().map(|x| x.to_bits()).collect(),
+                    )
+                })
                 .collect();
             (p.info.topic(), samples)
         })
@@ -358,10 +363,23 @@ fn a_record_sink_records_its_signals_as_run_record_does_and_replays() {
     let (a, b) = (samples_of(&sunk), samples_of(&reference));
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
-        ["/subject/emg", "/subject/hand", "/subject/protocol", "/subject/reach_line", "/subject/tracker"]
+        [
+            "/subject/emg",
+            "/subject/hand",
+            "/subject/protocol",
+            "/subject/reach_line",
+            "/subject/tracker"
+        ]
     );
-    assert_eq!(a["/subject/emg"].len(), 12_000, "every 1 kHz sample of 12 s");
-    assert!(a == b, "sink.record and --record-only hold different samples");
+    assert_eq!(
+        a["/subject/emg"].len(),
+        12_000,
+        "every 1 kHz sample of 12 s"
+    );
+    assert!(
+        a == b,
+        "sink.record and --record-only hold different samples"
+    );
     let (ra, rb) = (
         Recording::read(&sunk, None).unwrap(),
         Recording::read(&reference, None).unwrap(),
@@ -387,7 +405,10 @@ fn a_record_sink_records_its_signals_as_run_record_does_and_replays() {
     assert!(a.contains_key("table.md"));
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (name, bytes) in &a {
-        assert!(bytes == &b[name], "{name} differs after replaying sink.record's file");
+        assert!(
+            bytes == &b[name],
+            "{name} differs after replaying sink.record's file"
+        );
     }
 }
 
@@ -421,6 +442,9 @@ fn a_record_sink_refuses_what_it_cannot_record() {
         let err = text(&out.stderr);
         assert!(!out.status.success(), "{inputs}: accepted");
         assert!(err.contains(expected), "{inputs}: {err}");
-        assert!(err.contains("refused.toml:"), "{inputs}: not located: {err}");
+        assert!(
+            err.contains("refused.toml:"),
+            "{inputs}: not located: {err}"
+        );
     }
 }

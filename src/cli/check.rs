@@ -9,23 +9,43 @@ use myoflow_engine::{runtime, Graph, Plan};
 /// zenoh; the plan sizes every link. Then every component is built once (and dropped, never started)
 /// for what only construction can tell — a missing or malformed model or data file — without
 /// assembling a runtime.
-pub fn check(graphs: &[PathBuf], plugins: bool, overrides: &[ParamOverride]) -> anyhow::Result<()> {
+pub fn check(
+    graphs: &[PathBuf],
+    plugins: bool,
+    overrides: &[ParamOverride],
+    as_json: bool,
+) -> anyhow::Result<()> {
     let mut failed = 0;
+    let mut results = Vec::new();
     for path in graphs {
         match check_one(path, plugins, overrides) {
-            Ok((g, p)) => println!(
-                "{}: ok ({} components, {} links, {} scheduler thread{})",
-                path.display(),
-                g.components.len(),
-                g.links.len(),
-                p.groups.len(),
-                if p.groups.len() == 1 { "" } else { "s" }
-            ),
+            Ok((g, p)) => {
+                let threads = p.groups.len();
+                if !as_json {
+                    println!(
+                        "{}: ok ({} components, {} links, {threads} scheduler thread{})",
+                        path.display(),
+                        g.components.len(),
+                        g.links.len(),
+                        if threads == 1 { "" } else { "s" }
+                    );
+                }
+                results.push(serde_json::json!({
+                    "graph": path, "ok": true, "name": g.name,
+                    "components": g.components.len(), "links": g.links.len(), "threads": threads,
+                }));
+            }
             Err(e) => {
                 failed += 1;
                 eprintln!("{e}");
+                results.push(
+                    serde_json::json!({ "graph": path, "ok": false, "error": e.to_string() }),
+                );
             }
         }
+    }
+    if as_json {
+        super::json::print(&serde_json::Value::Array(results));
     }
     if failed > 0 {
         anyhow::bail!("{failed} of {} graph(s) failed validation", graphs.len());

@@ -1,7 +1,7 @@
 use myoflow_engine::KindEntry;
 use serde_json::Value;
 
-pub fn describe(kind: &str, plugins: &super::PluginArgs) -> anyhow::Result<()> {
+pub fn describe(kind: &str, plugins: &super::PluginArgs, as_json: bool) -> anyhow::Result<()> {
     let (registry, _loaded) = super::registry_with(plugins)?;
     let Some(entry) = registry.get(kind) else {
         let similar = registry.similar(kind);
@@ -12,8 +12,44 @@ pub fn describe(kind: &str, plugins: &super::PluginArgs) -> anyhow::Result<()> {
         };
         anyhow::bail!("unknown kind `{kind}`{hint}; `myoflow list` shows the kinds available");
     };
-    print!("{}", describe_entry(entry));
+    if as_json {
+        super::json::print(&describe_json(entry));
+    } else {
+        print!("{}", describe_entry(entry));
+    }
     Ok(())
+}
+
+/// What `describe --json` prints: the kind, its params' JSON Schema and its ports with default
+/// params (null when they depend on required params).
+fn describe_json(entry: &std::sync::Arc<KindEntry>) -> Value {
+    let ports = entry.default_ports().map(|ports| {
+        let inputs: Vec<Value> = ports
+            .inputs
+            .iter()
+            .map(|i| {
+                serde_json::json!({
+                    "name": i.name, "type": i.ty.to_string(), "doc": i.doc, "required": i.required,
+                    "window": i.mode == myoflow_engine::InputMode::Window,
+                })
+            })
+            .collect();
+        let outputs: Vec<Value> = ports
+            .outputs
+            .iter()
+            .map(|o| {
+                serde_json::json!({
+                    "name": o.name, "type": o.ty.to_string(), "doc": o.doc,
+                    "channels": o.channels, "unit": o.unit,
+                })
+            })
+            .collect();
+        serde_json::json!({ "inputs": inputs, "outputs": outputs })
+    });
+    serde_json::json!({
+        "kind": entry.kind, "origin": entry.origin, "doc": entry.doc,
+        "params": entry.params_schema, "ports": ports,
+    })
 }
 
 /// The text `myoflow describe` prints for one kind.

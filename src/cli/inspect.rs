@@ -9,9 +9,6 @@ use serde::Serialize;
 pub struct InspectArgs {
     /// The recording (`myoflow run --record`).
     pub recording: PathBuf,
-    /// Print JSON (one object: the graph's record and one entry per port) instead of a table.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// What `inspect` says of one port.
@@ -70,10 +67,11 @@ fn line(p: &RecordedPort) -> PortLine {
     }
 }
 
-pub fn inspect(args: &InspectArgs) -> anyhow::Result<()> {
+/// Prints the summary; with `json`, one object: the graph's record and one entry per port.
+pub fn inspect(args: &InspectArgs, json: bool) -> anyhow::Result<()> {
     let rec = Recording::read_stamps(&args.recording)?;
     let lines: Vec<PortLine> = rec.ports.iter().map(line).collect();
-    if args.json {
+    if json {
         let doc = serde_json::json!({
             "graph": rec.graph,
             "truncated": rec.truncated,
@@ -91,36 +89,32 @@ pub fn inspect(args: &InspectArgs) -> anyhow::Result<()> {
         graph("clock"),
         lines.len()
     );
-    let width = lines
-        .iter()
-        .map(|l| l.topic.len())
-        .max()
-        .unwrap_or(5)
-        .max(5);
-    println!(
-        "{:<width$} {:>10} {:>10} {:>10} {:>10} {:>6} {:>11}  type",
-        "topic", "samples", "rate", "start s", "end s", "gaps", "longest s"
-    );
     let opt = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |v| format!("{v:.p$}"));
-    for l in &lines {
-        println!(
-            "{:<width$} {:>10} {:>10} {:>10} {:>10} {:>6} {:>11}  {}[{}]{}",
-            l.topic,
-            l.samples,
+    let rows = lines.iter().map(|l| {
+        vec![
+            l.topic.clone(),
+            l.samples.to_string(),
             l.rate_hz.map_or("-".into(), |r| format!("{r:.1} Hz")),
             opt(l.start_s, 3),
             opt(l.end_s, 3),
-            l.gaps,
+            l.gaps.to_string(),
             opt(l.longest_gap_s, 4),
-            l.elem,
-            l.width,
-            if l.unit.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", l.unit)
-            }
-        );
-    }
+            format!("{}[{}] {}", l.elem, l.width, l.unit)
+                .trim_end()
+                .to_string(),
+        ]
+    });
+    let header = [
+        "topic",
+        "samples",
+        "rate",
+        "start s",
+        "end s",
+        "gaps",
+        "longest s",
+        "type",
+    ];
+    print!("{}", myoflow_engine::runtime::text_table(&header, rows, 1));
     if let Some(why) = &rec.truncated {
         println!("the file ends early (a run killed while recording?): read up to its last complete chunk ({why})");
     }

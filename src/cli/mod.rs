@@ -7,11 +7,14 @@ mod echo;
 mod fit;
 mod hz;
 mod inspect;
+mod json;
 mod list;
+mod progress;
 mod record;
 mod run;
 mod signals;
 mod topics;
+mod written;
 
 use std::path::PathBuf;
 
@@ -30,6 +33,28 @@ pub struct Cli {
     /// directory (for graphs you trust).
     #[arg(long, global = true)]
     pub allow_any_output_path: bool,
+    /// The output directory a graph's `{out}/…` paths (its tables, figures, files) go to; default
+    /// `out/<graph file's stem>` in the current directory.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON document on standard output instead of text (`run`, `check`, `list`,
+    /// `describe`, `topics`, `inspect`); messages and errors stay on standard error.
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+/// `--out`, as given.
+static OUT: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
+
+/// The output directory for `graph`: `--out DIR`, or `out/<stem>`.
+pub fn output_dir_for(graph: &std::path::Path) -> PathBuf {
+    match OUT.get().cloned().flatten() {
+        Some(dir) => dir,
+        None => {
+            let stem = graph.file_stem().unwrap_or_default();
+            PathBuf::from("out").join(stem)
+        }
+    }
 }
 
 /// `--set component.param=value`, repeatable: a param replaced for this run (checked as in the file).
@@ -89,20 +114,21 @@ pub enum Command {
 pub fn dispatch(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
     let done = std::process::ExitCode::SUCCESS;
     myoflow_engine::component::outputs::allow_outputs_anywhere(cli.allow_any_output_path);
+    let _ = OUT.set(cli.out.clone());
     match cli.command {
-        Command::Run(args) => return run::run(args),
+        Command::Run(args) => return run::run(args, cli.json),
         Command::Check {
             graphs,
             plugins,
             overrides,
-        } => check::check(&graphs, plugins, &overrides.set),
+        } => check::check(&graphs, plugins, &overrides.set, cli.json),
         Command::Graph { graph, plugins } => dot::print(&graph, plugins),
-        Command::List(plugins) => list::list(&plugins),
-        Command::Describe { kind, plugins } => describe::describe(&kind, &plugins),
+        Command::List(plugins) => list::list(&plugins, cli.json),
+        Command::Describe { kind, plugins } => describe::describe(&kind, &plugins, cli.json),
         Command::Echo(args) => echo::echo(args),
-        Command::Topics(args) => topics::topics(args),
+        Command::Topics(args) => topics::topics(args, cli.json),
         Command::Fit(args) => fit::fit(args),
-        Command::Inspect(args) => inspect::inspect(&args),
+        Command::Inspect(args) => inspect::inspect(&args, cli.json),
         Command::Hz(args) => hz::hz(args),
         Command::Completions { shell } => {
             use clap::CommandFactory;
@@ -157,6 +183,7 @@ pub fn load_graph(
     plugins: bool,
     overrides: &[myoflow_engine::graph::ParamOverride],
 ) -> anyhow::Result<(myoflow_engine::Graph, Vec<myoflow_engine::LoadedPlugin>)> {
+    myoflow_engine::component::outputs::set_output_dir(&output_dir_for(path));
     myoflow_engine::plugin::load_file_as_asked(path, registry, plugins, overrides)
         .map_err(|e| anyhow::anyhow!("{e}"))
 }

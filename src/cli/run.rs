@@ -6,7 +6,9 @@ use clap::Args;
 use myoflow_engine::transport::zenoh::{HostOptions, ZenohHost};
 use myoflow_engine::{ClockMode, Plan, RunOptions, RunReport, Runtime, Span, WallLimits};
 
-use super::signals;
+use super::progress::ProgressLine;
+use super::written::Snapshot;
+use super::{json, signals};
 
 /// The exit status of a wall-clock run that fell behind its `--max-overruns` or `--max-lateness`.
 pub const EXIT_MISSED_DEADLINES: u8 = 3;
@@ -99,7 +101,8 @@ fn build_host(
 /// Runs the graph; the exit status says how it ended: 0 done, 3 a wall-clock run that missed its
 /// deadlines, 4 a host of a split graph that lost another host or refused frames, 128 + the signal's number when stopped by Ctrl-C (130) or SIGTERM (143) — after every
 /// file is written and the summary printed.
-pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: RunArgs, as_json: bool) -> anyhow::Result<ExitCode> {
+    myoflow_engine::component::outputs::set_results_on_stdout(!as_json);
     let mut registry = super::registry();
     let (graph, _plugins) =
         super::load_graph(&args.graph, &mut registry, true, &args.overrides.set)?;
@@ -142,7 +145,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         )?),
         None => None,
     };
+    let before = Snapshot::of_outputs(&args.record.iter().cloned().collect::<Vec<_>>());
     let received = signals::watch(runtime.stop_handle())?;
+    let line = ProgressLine::start(
+        runtime.progress(),
+        args.duration.or(graph.duration),
+        !as_json,
+    );
     let report = runtime
         .run(RunOptions {
             clock: args.clock,
@@ -150,27 +159,49 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         })
         // As text now: an error from a plugin component must not outlive the plugin's library.
         .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("running {}", args.graph.display()))?;
-    print!("{}", report.table());
-    if let Some(recorder) = recorder {
-        let r = recorder.finish()?;
-        println!(
-            "recorded {} samples to {} ({:.1} MB){}",
-            r.samples,
-            r.path.display(),
-            r.bytes as f64 / 1e6,
-            if r.dropped > 0 {
-                format!("; {} samples dropped: the disk did not keep up", r.dropped)
-            } else {
-                String::new()
-            }
-        );
+        .with_context(|| format!("running {}", args.graph.display()));
+    drop(line);
+    let report = report?;
+    let recording = recorder.map(|r| r.finish()).transpose()?;
+    let after = Snapshot::of_outputs(&args.record.iter().cloned().collect::<Vec<_>>());
+    let files = before.changed_in(&after);
+    if !as_json {
+        print!("{}", report.table());
+        if let Some(r) = &recording {
+            println!(
+                "recorded {} samples to {} ({:.1} MB){}",
+                r.samples,
+                r.path.display(),
+                r.bytes as f64 / 1e6,
+                if r.dropped > 0 {
+                    format!("; {} samples dropped: the disk did not keep up", r.dropped)
+                } else {
+                    String::new()
+                }
+            );
+        }
+        print_files(&files);
     }
     let alarms = host.map(|host| {
-        print!("{}", host.summary());
+        if !as_json {
+            print!("{}", host.summary());
+        }
         host.alarms()
     });
     let code = verdict(&report, &args, received.signal());
+    if as_json {
+        let mut doc = json::report(&report);
+        doc["files"] = serde_json::json!(files);
+        doc["tables"] = json::tables(&files);
+        doc["recording"] = match &recording {
+            Some(r) => serde_json::json!({
+                "path": r.path, "samples": r.samples, "dropped": r.dropped, "bytes": r.bytes,
+            }),
+            None => serde_json::Value::Null,
+        };
+        doc["alarms"] = serde_json::json!(alarms.clone().unwrap_or_default());
+        json::print(&doc);
+    }
     match alarms.filter(|a| !a.is_empty()) {
         Some(alarms) if code == ExitCode::SUCCESS => {
             for alarm in &alarms {
@@ -216,5 +247,21 @@ fn verdict(report: &RunReport, args: &RunArgs, signal: Option<i32>) -> ExitCode 
     } else {
         eprintln!("{}: the wall-clock run fell behind real time (see above; --max-overruns and --max-lateness set the limits)", args.graph.display());
         ExitCode::from(EXIT_MISSED_DEADLINES)
+    }
+}
+
+/// The files the run wrote, one per line under a count.
+fn print_files(files: &[std::path::PathBuf]) {
+    if files.is_empty() {
+        return;
+    }
+    println!(
+        "wrote {} file{}:",
+        files.len(),
+        if files.len() == 1 { "" } else { "s" }
+    );
+    let here = std::env::current_dir().unwrap_or_default();
+    for f in files {
+        println!("  {}", f.strip_prefix(&here).unwrap_or(f).display());
     }
 }

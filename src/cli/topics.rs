@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use clap::Args;
+use myoflow_engine::runtime::text_table;
 use myoflow_engine::transport::zenoh::{tools, Endpoints};
 use myoflow_engine::Span;
 
@@ -44,7 +45,7 @@ pub struct TopicsArgs {
     pub wait: Span,
 }
 
-pub fn topics(args: TopicsArgs) -> anyhow::Result<()> {
+pub fn topics(args: TopicsArgs, as_json: bool) -> anyhow::Result<()> {
     let session = tools::open(&args.net.endpoints())?;
     // Let the session reach its peers (the first one, then those it learns of from it) before
     // asking them: wait until the number of peers has not grown for a while.
@@ -68,15 +69,25 @@ pub fn topics(args: TopicsArgs) -> anyhow::Result<()> {
     if list.is_empty() {
         anyhow::bail!("no myoflow topics found: is a graph running with `myoflow run GRAPH --host NAME`, and reachable through --connect?");
     }
-    println!("{:<48} {:<10} {:>10} {:<10}", "key", "type", "rate", "host");
-    for t in &list {
-        println!(
-            "{:<48} {:<10} {:>10} {:<10}",
-            t.key,
-            t.ty,
-            format!("{} Hz", t.rate_hz),
-            t.host
-        );
+    if as_json {
+        super::json::print(&serde_json::to_value(&list)?);
+        return Ok(());
     }
+    let rows = list.iter().map(|t| {
+        let unit = if t.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", t.unit)
+        };
+        vec![
+            t.key.clone(),
+            t.ty.clone(),
+            t.host.clone(),
+            format!("{}{unit}", t.channels.join(", ")),
+            format!("{} Hz", t.rate_hz),
+        ]
+    });
+    let header = ["key", "type", "host", "channels", "rate"];
+    print!("{}", text_table(&header, rows, 4));
     Ok(())
 }

@@ -2,7 +2,6 @@
 //! trials they keep (allocated once, at build time) and the table they write and print when the run
 //! stops.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use myoflow_engine::{BuildEnv, BuildError, DeclareContext};
@@ -166,7 +165,7 @@ impl Report {
             crate::shared::files::write_atomically(path, table.as_bytes())?;
         }
         if self.print {
-            std::io::stdout().lock().write_all(table.as_bytes())?;
+            myoflow_engine::component::outputs::print_result(table)?;
         }
         Ok(())
     }

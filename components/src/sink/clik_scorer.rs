@@ -214,10 +214,7 @@ impl Component for ClikScorer {
             })?;
         }
         if self.print {
-            use std::io::Write;
-            std::io::stdout()
-                .lock()
-                .write_all(text.as_bytes())
+            myoflow_engine::component::outputs::print_result(&text)
                 .map_err(|e| ComponentError::failed(format!("printing the table: {e}")))?;
         }
         Ok(())

@@ -68,6 +68,7 @@ impl<'a> DeclareContext<'a> {
         if self.in_graph {
             super::outputs::check_output(&resolved, self.base_dir)
                 .map_err(|message| BuildError::param(param, message))?;
+            super::outputs::declare_output(&resolved);
         }
         Ok(resolved)
     }

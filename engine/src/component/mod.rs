@@ -170,8 +170,12 @@ impl BuildEnv {
     }
 }
 
+/// `path` from params: `{out}/…` under the run's output directory ([`outputs::output_dir`]),
+/// a relative path against `base_dir`, an absolute one as it is.
 pub(crate) fn resolve(base_dir: &Path, path: &Path) -> PathBuf {
-    if path.is_absolute() {
+    if let Some(rest) = outputs::strip_out(path) {
+        outputs::output_dir().join(rest)
+    } else if path.is_absolute() {
         path.to_path_buf()
     } else {
         base_dir.join(path)

@@ -20,6 +20,8 @@ fn topic(graph: &Graph, r: PortRef, host: &str) -> Result<Topic, NetworkError> {
         port: spec.name.clone(),
         ty: spec.ty,
         rate: c.rate,
+        channels: spec.channels.clone(),
+        unit: spec.unit.clone(),
         linked: graph
             .links
             .iter()

@@ -15,7 +15,7 @@ pub use assemble::component_seed;
 pub(crate) use clock::WallClock;
 pub use error::RunError;
 pub use realtime::{lock_memory, Realtime};
-pub use report::{ComponentReport, RunReport, WallLimits};
+pub use report::{text_table, ComponentReport, RunReport, WallLimits};
 pub use stop::StopHandle;
 
 use std::sync::atomic::AtomicBool;
@@ -29,6 +29,25 @@ use crate::runtime::gate::StartGate;
 use crate::runtime::partition::{Partition, Sink};
 use crate::time::{ClockMode, Span, Time};
 use crate::transport::{HostNetwork, Outbound, Tap};
+
+/// How far a run has come: the graph time every scheduler thread has reached.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    reached: Vec<Arc<std::sync::atomic::AtomicU64>>,
+}
+
+impl Progress {
+    /// The graph time the slowest scheduler thread is at.
+    pub fn reached(&self) -> Time {
+        let ns = self
+            .reached
+            .iter()
+            .map(|r| r.load(std::sync::atomic::Ordering::Relaxed))
+            .min()
+            .unwrap_or(0);
+        Time(ns)
+    }
+}
 
 /// How a run goes.
 #[derive(Clone, Copy, Debug)]
@@ -117,6 +136,13 @@ impl Runtime {
     /// with [`RunReport::stopped_early`] set.
     pub fn stop_handle(&self) -> StopHandle {
         StopHandle::new(self.stop.clone(), self.abort.clone())
+    }
+
+    /// A handle that tells, from any thread, how far the run has come (for a progress line).
+    pub fn progress(&self) -> Progress {
+        Progress {
+            reached: self.partitions.iter().map(|p| p.reached.clone()).collect(),
+        }
     }
 
     /// Runs every scheduler thread with real-time scheduling (SCHED_FIFO, pinned) and a wall-clock

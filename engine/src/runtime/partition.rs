@@ -1,7 +1,8 @@
 //! One scheduler thread: its components in execution order, the links into them, and the tick loop.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use crate::component::guard::panic_message;
@@ -122,6 +123,8 @@ pub(crate) struct Partition {
     pub inbound: Vec<Box<dyn Inbound>>,
     /// Times steps from the CPU's time-stamp counter.
     pub timer: quanta::Clock,
+    /// The graph time of the instant the loop is at, in ns, for progress reports from other threads.
+    pub reached: Arc<AtomicU64>,
 }
 
 impl Partition {
@@ -132,6 +135,7 @@ impl Partition {
             buffers: Vec::new(),
             inbound: Vec::new(),
             timer: quanta::Clock::new(),
+            reached: Arc::new(AtomicU64::new(0)),
         }
     }
 
@@ -248,6 +252,7 @@ impl Partition {
             if abort.load(Ordering::Relaxed) {
                 return Err(RunError::Aborted);
             }
+            self.reached.store(now.as_nanos(), Ordering::Relaxed);
             if mode == ClockMode::Wall {
                 clock.wait_until(now);
             }

@@ -153,45 +153,37 @@ impl RunReport {
             }
         );
         let wall = self.clock == ClockMode::Wall;
-        let _ = write!(
-            s,
-            "{:<22} {:<26} {:>8} {:>9} {:>10} {:>10} {:>10}",
-            "component", "kind", "rate", "steps", "step mean", "step p99", "step max"
-        );
+        let mut header = vec![
+            "component",
+            "kind",
+            "rate",
+            "steps",
+            "step mean",
+            "step p99",
+            "step max",
+        ];
         if wall {
-            let _ = write!(
-                s,
-                " {:>10} {:>10} {:>10} {:>8}",
-                "late p50", "late p99", "late max", "overruns"
-            );
+            header.extend(["late p50", "late p99", "late max", "overruns"]);
         }
-        let _ = writeln!(s, " {:>8}", "dropped");
-
-        for c in &self.components {
-            let _ = write!(
-                s,
-                "{:<22} {:<26} {:>8} {:>9} {:>10} {:>10} {:>10}",
-                c.id,
-                c.kind,
+        header.push("dropped");
+        let rows = self.components.iter().map(|c| {
+            let mut row = vec![
+                c.id.clone(),
+                c.kind.clone(),
                 c.rate.to_string(),
-                c.steps,
+                c.steps.to_string(),
                 us(c.step_ns.mean as u64),
                 us(c.step_ns.p99),
-                us(c.step_ns.max)
-            );
+                us(c.step_ns.max),
+            ];
             if wall {
                 let l = c.lateness_ns;
-                let _ = write!(
-                    s,
-                    " {:>10} {:>10} {:>10} {:>8}",
-                    us(l.p50),
-                    us(l.p99),
-                    us(l.max),
-                    c.overruns
-                );
+                row.extend([us(l.p50), us(l.p99), us(l.max), c.overruns.to_string()]);
             }
-            let _ = writeln!(s, " {:>8}", c.rejected + c.lost + c.out_of_order);
-        }
+            row.push((c.rejected + c.lost + c.out_of_order).to_string());
+            row
+        });
+        s += &text_table(&header, rows, 2);
         if !wall {
             let _ = writeln!(
                 s,
@@ -201,6 +193,38 @@ impl RunReport {
         }
         s
     }
+}
+
+/// A plain text table: a header line, then one line per row, columns aligned (left for the first
+/// `left` columns, right for the rest, where the numbers are), no borders.
+pub fn text_table(
+    header: &[&str],
+    rows: impl IntoIterator<Item = Vec<String>>,
+    left: usize,
+) -> String {
+    use comfy_table::{presets::NOTHING, CellAlignment, ContentArrangement, Table};
+    let mut table = Table::new();
+    table
+        .load_preset(NOTHING)
+        .set_content_arrangement(ContentArrangement::Disabled)
+        .set_header(header.iter().copied());
+    for row in rows {
+        table.add_row(row);
+    }
+    for (k, column) in table.column_iter_mut().enumerate() {
+        column.set_padding((0, 1));
+        if k >= left {
+            column.set_cell_alignment(CellAlignment::Right);
+        }
+    }
+    let mut text: String = table
+        .lines()
+        .map(|l| l.trim_end().to_string() + "\n")
+        .collect();
+    if text.is_empty() {
+        text.push('\n');
+    }
+    text
 }
 
 /// A duration for the table: microseconds, or milliseconds from 1 ms on.

@@ -42,6 +42,9 @@ pub struct Topic {
     pub ty: PortType,
     /// The producing component's rate.
     pub rate: Rate,
+    /// The output's channel names (empty when it names none) and unit.
+    pub channels: Vec<String>,
+    pub unit: String,
     /// A component on another host reads this output (so it must reach it from the first sample).
     pub linked: bool,
 }

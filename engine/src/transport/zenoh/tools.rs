@@ -25,6 +25,11 @@ pub struct TopicInfo {
     pub ty: String,
     /// The producing component's rate in Hz.
     pub rate_hz: f64,
+    /// The output's channel names (empty when it names none).
+    #[serde(default)]
+    pub channels: Vec<String>,
+    #[serde(default)]
+    pub unit: String,
 }
 
 /// The JSON a host's `@topics` queryable answers.
@@ -39,6 +44,8 @@ pub fn topics_json(graph: &str, host: &str, topics: &[Topic]) -> String {
             port: t.port.clone(),
             ty: t.ty.to_string(),
             rate_hz: t.rate.as_hz_f64(),
+            channels: t.channels.clone(),
+            unit: t.unit.clone(),
         })
         .collect();
     serde_json::to_string(&list).unwrap_or_else(|_| "[]".into())
