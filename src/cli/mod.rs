@@ -13,6 +13,7 @@ mod progress;
 mod record;
 mod run;
 mod signals;
+mod sweep;
 mod topics;
 mod written;
 
@@ -46,6 +47,11 @@ pub struct Cli {
 /// `--out`, as given.
 static OUT: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
 
+/// Whether `--out DIR` was given.
+pub fn out_given() -> bool {
+    OUT.get().is_some_and(|o| o.is_some())
+}
+
 /// The output directory for `graph`: `--out DIR`, or `out/<stem>`.
 pub fn output_dir_for(graph: &std::path::Path) -> PathBuf {
     match OUT.get().cloned().flatten() {
@@ -70,6 +76,9 @@ pub struct Overrides {
 pub enum Command {
     /// Run a graph and print a per-component summary.
     Run(run::RunArgs),
+    /// Run a graph's variants (`--vary`) and seeds (`--seeds 1..8`) on all cores and gather their
+    /// tables into one, with mean and spread per column (`sweep.md`, `sweep.csv`).
+    Sweep(sweep::SweepArgs),
     /// Validate graphs without running them.
     Check {
         #[arg(required = true)]
@@ -117,6 +126,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
     let _ = OUT.set(cli.out.clone());
     match cli.command {
         Command::Run(args) => return run::run(args, cli.json),
+        Command::Sweep(args) => sweep::sweep(&args, cli.json),
         Command::Check {
             graphs,
             plugins,
