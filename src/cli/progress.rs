@@ -23,11 +23,12 @@ pub struct ProgressLine {
 impl ProgressLine {
     /// Starts drawing `progress` against `end` (None: no end) when standard error is a terminal
     /// and `enabled`; otherwise draws nothing.
-    pub fn start(progress: Progress, end: Option<Span>, enabled: bool) -> ProgressLine {
+    /// With `wall`, the line also gives the largest lateness so far.
+    pub fn start(progress: Progress, end: Option<Span>, wall: bool, enabled: bool) -> ProgressLine {
         let done = Arc::new(AtomicBool::new(false));
         let thread = (enabled && std::io::stderr().is_terminal()).then(|| {
             let done = done.clone();
-            std::thread::spawn(move || draw(&progress, end, &done))
+            std::thread::spawn(move || draw(&progress, end, wall, &done))
         });
         ProgressLine { done, thread }
     }
@@ -42,7 +43,7 @@ impl Drop for ProgressLine {
     }
 }
 
-fn draw(progress: &Progress, end: Option<Span>, done: &AtomicBool) {
+fn draw(progress: &Progress, end: Option<Span>, wall: bool, done: &AtomicBool) {
     let started = Instant::now();
     let mut drawn = false;
     while !done.load(Ordering::Relaxed) {
@@ -50,7 +51,11 @@ fn draw(progress: &Progress, end: Option<Span>, done: &AtomicBool) {
         if started.elapsed() < QUIET_FOR {
             continue;
         }
-        let line = line(progress.reached(), end, started.elapsed());
+        let mut line = line(progress.reached(), end, started.elapsed());
+        if wall {
+            let late = progress.max_lateness().as_secs_f64() * 1e3;
+            line += &format!(", max lateness so far {late:.2} ms");
+        }
         let _ = write!(std::io::stderr(), "\r{line}\x1b[K");
         drawn = true;
     }

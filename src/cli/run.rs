@@ -150,6 +150,7 @@ pub fn run(args: RunArgs, as_json: bool) -> anyhow::Result<ExitCode> {
     let line = ProgressLine::start(
         runtime.progress(),
         args.duration.or(graph.duration),
+        args.clock == ClockMode::Wall,
         !as_json,
     );
     let report = runtime

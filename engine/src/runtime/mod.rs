@@ -34,6 +34,7 @@ use crate::transport::{HostNetwork, Outbound, Tap};
 #[derive(Clone, Debug)]
 pub struct Progress {
     reached: Vec<Arc<std::sync::atomic::AtomicU64>>,
+    late_max: Vec<Arc<std::sync::atomic::AtomicU64>>,
 }
 
 impl Progress {
@@ -46,6 +47,17 @@ impl Progress {
             .min()
             .unwrap_or(0);
         Time(ns)
+    }
+
+    /// Wall clock: the largest lateness of any step so far.
+    pub fn max_lateness(&self) -> Span {
+        let ns = self
+            .late_max
+            .iter()
+            .map(|r| r.load(std::sync::atomic::Ordering::Relaxed))
+            .max()
+            .unwrap_or(0);
+        Span(ns)
     }
 }
 
@@ -142,6 +154,7 @@ impl Runtime {
     pub fn progress(&self) -> Progress {
         Progress {
             reached: self.partitions.iter().map(|p| p.reached.clone()).collect(),
+            late_max: self.partitions.iter().map(|p| p.late_max.clone()).collect(),
         }
     }
 

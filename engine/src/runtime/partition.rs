@@ -125,6 +125,10 @@ pub(crate) struct Partition {
     pub timer: quanta::Clock,
     /// The graph time of the instant the loop is at, in ns, for progress reports from other threads.
     pub reached: Arc<AtomicU64>,
+    /// Wall clock: the largest lateness of any step so far, ns (for progress reports), and the
+    /// value last stored there.
+    pub late_max: Arc<AtomicU64>,
+    late_seen: u64,
 }
 
 impl Partition {
@@ -136,6 +140,8 @@ impl Partition {
             inbound: Vec::new(),
             timer: quanta::Clock::new(),
             reached: Arc::new(AtomicU64::new(0)),
+            late_max: Arc::new(AtomicU64::new(0)),
+            late_seen: 0,
         }
     }
 
@@ -284,11 +290,19 @@ impl Partition {
             buffers,
             inbound,
             timer,
+            late_max,
+            late_seen,
             ..
         } = self;
         let node = &mut nodes[k];
         node.read_inputs(buffers, inbound, now, mode, abort)?;
         let finished = node.step(now, mode, clock, timer)?;
+        if let Some(late) = node.stats.lateness_ns.as_ref().map(|h| h.max()) {
+            if late > *late_seen {
+                *late_seen = late;
+                late_max.store(late, Ordering::Relaxed);
+            }
+        }
         node.clock.advance();
         let next = node.clock.time();
         if finished.is_some_and(|f| f > clock.instant_of(next)) {
