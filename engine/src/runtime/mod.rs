@@ -127,10 +127,13 @@ impl Runtime {
 
     fn new(
         graph: &Graph,
-        partitions: Vec<Partition>,
+        mut partitions: Vec<Partition>,
         abort: Arc<AtomicBool>,
         network: Option<Box<dyn HostNetwork>>,
     ) -> Runtime {
+        for p in &mut partitions {
+            p.compact();
+        }
         Runtime {
             graph_name: graph.name.clone(),
             duration: graph.duration,
