@@ -127,13 +127,10 @@ impl Runtime {
 
     fn new(
         graph: &Graph,
-        mut partitions: Vec<Partition>,
+        partitions: Vec<Partition>,
         abort: Arc<AtomicBool>,
         network: Option<Box<dyn HostNetwork>>,
     ) -> Runtime {
-        for p in &mut partitions {
-            p.compact();
-        }
         Runtime {
             graph_name: graph.name.clone(),
             duration: graph.duration,

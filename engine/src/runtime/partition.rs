@@ -20,7 +20,6 @@ use crate::transport::{Inbound, Outbound};
 pub(crate) const SIM_TIMING_EVERY: u64 = 8;
 
 /// Where an input's samples come from.
-#[derive(Clone)]
 pub(crate) struct Feed {
     /// Index into the partition's buffers.
     pub buffer: usize,
@@ -133,39 +132,6 @@ pub(crate) struct Partition {
 }
 
 impl Partition {
-    /// Re-allocates the state every tick touches — each node's inputs, feeds, outputs and sinks,
-    /// and the rings of the links into it — node after node in execution order, so that a tick walks
-    /// the heap forward instead of across it (the builds' allocations are interleaved with params,
-    /// names and models). The old allocations are freed only after every new one is made, so the
-    /// allocator cannot hand their holes back in between. Values are copied as they are.
-    pub(crate) fn compact(&mut self) {
-        let n = self.nodes.len();
-        let mut old_inputs = Vec::with_capacity(n);
-        let mut old_outputs = Vec::with_capacity(n);
-        let mut old_feeds = Vec::with_capacity(n);
-        let mut old_sinks = Vec::with_capacity(n);
-        let mut old_rings = Vec::with_capacity(self.buffers.len());
-        let mut moved = vec![false; self.buffers.len()];
-        for node in &mut self.nodes {
-            let (feeds, inputs) = (node.feeds.clone(), node.inputs.clone());
-            old_feeds.push(std::mem::replace(&mut node.feeds, feeds));
-            old_inputs.push(std::mem::replace(&mut node.inputs, inputs));
-            for feed in node.feeds.iter().flatten() {
-                if !std::mem::replace(&mut moved[feed.buffer], true) {
-                    old_rings.push(self.buffers[feed.buffer].relocate());
-                }
-            }
-            let outputs = node.outputs.clone();
-            old_outputs.push(std::mem::replace(&mut node.outputs, outputs));
-            for route in &mut node.routes {
-                let mut sinks = Vec::with_capacity(route.sinks.len());
-                sinks.append(&mut route.sinks);
-                old_sinks.push(std::mem::replace(&mut route.sinks, sinks));
-            }
-        }
-        drop((old_inputs, old_outputs, old_feeds, old_sinks, old_rings));
-    }
-
     pub(crate) fn new(name: Option<String>) -> Partition {
         Partition {
             name,

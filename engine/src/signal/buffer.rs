@@ -42,15 +42,6 @@ impl LinkBuffer {
         self.width
     }
 
-    /// Moves the ring to a fresh allocation (same contents); returns the old storage, for the
-    /// caller to free when it is done allocating (see `Partition::compact`).
-    pub(crate) fn relocate(&mut self) -> (Vec<Time>, Vec<f64>) {
-        let (times, values) = (self.times.clone(), self.values.clone());
-        let times = std::mem::replace(&mut self.times, times);
-        let values = std::mem::replace(&mut self.values, values);
-        (times, values)
-    }
-
     /// Appends a sample; returns false (and counts it) when its stamp is not after the newest one.
     #[inline]
     pub fn push(&mut self, t: Time, values: &[f64]) -> bool {
