@@ -12,6 +12,7 @@ mod record;
 mod run;
 mod signals;
 mod topics;
+mod view;
 
 use std::path::PathBuf;
 
@@ -81,6 +82,8 @@ pub enum Command {
     Inspect(inspect::InspectArgs),
     /// How often topics publish: rate from their stamps, arrival jitter, gaps (like `ros2 topic hz`).
     Hz(hz::HzArgs),
+    /// Serve a split graph's topics, received over zenoh, live to Foxglove (its WebSocket protocol).
+    View(view::ViewArgs),
     /// Print a shell completion script: `myoflow completions bash > ~/.local/share/bash-completion/completions/myoflow`.
     Completions { shell: clap_complete::Shell },
 }
@@ -104,6 +107,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Fit(args) => fit::fit(args),
         Command::Inspect(args) => inspect::inspect(&args),
         Command::Hz(args) => hz::hz(args),
+        Command::View(args) => view::view(args),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut cmd = Cli::command();

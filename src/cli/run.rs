@@ -51,6 +51,11 @@ pub struct RunArgs {
     /// CAP_SYS_NICE + CAP_IPC_LOCK, or rtprio/memlock limits (the run says so when refused).
     #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(i32).range(1..=99))]
     pub realtime: Option<i32>,
+    /// Serve the output ports of the components this process runs live to Foxglove (its WebSocket
+    /// protocol) on ADDR while the graph runs (default 127.0.0.1:8765; put it after the graph, or
+    /// write `--view=ADDR`). A slow viewer loses samples, counted; it never slows the run.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::view::DEFAULT_ADDR)]
+    pub view: Option<std::net::SocketAddr>,
     /// With --record: only these components or ports (`subject`, `subject.emg`), comma-separated.
     #[arg(long, value_name = "LIST", value_delimiter = ',', requires = "record")]
     pub record_only: Vec<String>,
@@ -142,6 +147,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         )?),
         None => None,
     };
+    let viewer = match args.view {
+        Some(addr) => Some(super::view::serve_run(
+            addr,
+            &graph,
+            &mut runtime,
+            args.host.as_deref(),
+            args.clock,
+        )?),
+        None => None,
+    };
     let received = signals::watch(runtime.stop_handle())?;
     let report = runtime
         .run(RunOptions {
@@ -165,6 +180,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
                 String::new()
             }
         );
+    }
+    if let Some(viewer) = viewer {
+        println!("{}", viewer.finish());
     }
     let alarms = host.map(|host| {
         print!("{}", host.summary());
