@@ -50,13 +50,17 @@ fn connect(port: u16, offer: bool) -> Result<WebSocket<TcpStream>, tungstenite::
         .set_read_timeout(Some(Duration::from_secs(15)))
         .expect("set a read timeout");
     let uri = format!("ws://127.0.0.1:{port}/");
-    let (ws, response) = if offer {
-        let request =
-            ClientRequestBuilder::new(uri.parse().expect("a URI")).with_sub_protocol(SUBPROTOCOL);
-        tungstenite::client::client(request, stream)?
+    let handshake = if offer {
+        let request = ClientRequestBuilder::new(uri.parse().expect("a URI"))
+            .with_sub_protocol(SUBPROTOCOL);
+        tungstenite::client::client(request, stream)
     } else {
-        tungstenite::client::client(uri.into_client_request()?, stream)?
+        tungstenite::client::client(uri.into_client_request()?, stream)
     };
+    let (ws, response) = handshake.map_err(|e| match e {
+        tungstenite::HandshakeError::Failure(e) => e,
+        tungstenite::HandshakeError::Interrupted(_) => panic!("a blocking handshake was interrupted"),
+    })?;
     let chosen = response
         .headers()
         .get("sec-websocket-protocol")
@@ -345,9 +349,16 @@ fn view_serves_a_split_graphs_topics_received_over_zenoh() {
             mine.len()
         );
         for (_, t, values) in &mine {
-            let x = ramp(*t);
-            let expected = if sub == 1 { x } else { 2.0 * x };
-            assert_eq!(values, &vec![expected], "subscription {sub} at {t} ns");
+            assert_eq!(values.len(), 1);
+            if sub == 1 {
+                assert_eq!(values[0], ramp(*t), "the ramp at {t} ns");
+            } else {
+                // In wall-clock time `gain` reads the latest ramp sample that has arrived from the
+                // other host: twice the ramp at a tick at or before its own.
+                let k = (values[0] / 2.0 * RATE_HZ as f64).round() as u64;
+                assert_eq!(values[0], 2.0 * ramp(k * PERIOD_NS), "the gain at {t} ns");
+                assert!(k * PERIOD_NS <= *t, "the gain at {t} ns is ahead of its input");
+            }
         }
         assert_on_grid(&mine.iter().map(|f| f.1).collect::<Vec<_>>(), PERIOD_NS);
     }

@@ -54,6 +54,10 @@ impl Default for Limits {
     }
 }
 
+/// The most subscriptions (or subscription ids) one client message may carry; one subscription
+/// per channel is all a client can hold.
+const MAX_ENTRIES_PER_MESSAGE: usize = 4096;
+
 /// Called with a channel when its first subscriber arrives (`true`) or its last leaves (`false`).
 pub type OnInterest = Box<dyn Fn(u32, bool) + Send + Sync>;
 
@@ -465,7 +469,7 @@ impl Shared {
             message,
         };
         let channels = self.feed.channels.len();
-        let message = match protocol::parse_client_message(text, channels.max(1)) {
+        let message = match protocol::parse_client_message(text, MAX_ENTRIES_PER_MESSAGE) {
             Ok(m) => m,
             Err(e) => return vec![error(e)],
         };
