@@ -51,15 +51,17 @@ fn connect(port: u16, offer: bool) -> Result<WebSocket<TcpStream>, tungstenite::
         .expect("set a read timeout");
     let uri = format!("ws://127.0.0.1:{port}/");
     let handshake = if offer {
-        let request = ClientRequestBuilder::new(uri.parse().expect("a URI"))
-            .with_sub_protocol(SUBPROTOCOL);
+        let request =
+            ClientRequestBuilder::new(uri.parse().expect("a URI")).with_sub_protocol(SUBPROTOCOL);
         tungstenite::client::client(request, stream)
     } else {
         tungstenite::client::client(uri.into_client_request()?, stream)
     };
     let (ws, response) = handshake.map_err(|e| match e {
         tungstenite::HandshakeError::Failure(e) => e,
-        tungstenite::HandshakeError::Interrupted(_) => panic!("a blocking handshake was interrupted"),
+        tungstenite::HandshakeError::Interrupted(_) => {
+            panic!("a blocking handshake was interrupted")
+        }
     })?;
     let chosen = response
         .headers()
@@ -204,6 +206,33 @@ fn run_view_serves_the_running_graph_to_a_foxglove_client() {
     topics.sort_unstable();
     assert_eq!(topics, ["/hum/out", "/ramp/out"]);
 
+    // Sixteen clients at once, no more; a client message over 64 KiB closes its connection.
+    let mut others: Vec<_> = (1..16)
+        .map(|_| connect(port, true).expect("a client within the limit"))
+        .collect();
+    match connect(port, true) {
+        Err(tungstenite::Error::Http(r)) => assert_eq!(r.status(), 503),
+        Err(e) => panic!("expected HTTP 503, got {e}"),
+        Ok(_) => panic!("a seventeenth client was accepted"),
+    }
+    let mut big = others.pop().expect("a client");
+    let _ = big.send(Message::text("x".repeat(100 * 1024)));
+    loop {
+        match big.read() {
+            Ok(Message::Text(_) | Message::Ping(_) | Message::Pong(_)) => {} // its serverInfo, advertise
+            Ok(Message::Close(_)) => break,
+            Ok(m) => panic!("after an oversized message: {m:?}"),
+            Err(tungstenite::Error::Io(e))
+                if e.kind() == std::io::ErrorKind::WouldBlock
+                    || e.kind() == std::io::ErrorKind::TimedOut =>
+            {
+                panic!("the connection stayed open after an oversized message")
+            }
+            Err(_) => break,
+        }
+    }
+    drop(others);
+
     let (ramp, hum) = (id_of(&channels, "/ramp/out"), id_of(&channels, "/hum/out"));
     let subscribe = serde_json::json!({
         "op": "subscribe",
@@ -298,7 +327,7 @@ fn run_view_serves_the_running_graph_to_a_foxglove_client() {
 
     run.finish_ok(Duration::from_secs(30));
     let out = run.stdout_text();
-    assert!(out.contains("live view: 1 client(s)"), "{out}");
+    assert!(out.contains("live view: 16 client(s)"), "{out}");
 }
 
 #[test]
@@ -357,7 +386,10 @@ fn view_serves_a_split_graphs_topics_received_over_zenoh() {
                 // other host: twice the ramp at a tick at or before its own.
                 let k = (values[0] / 2.0 * RATE_HZ as f64).round() as u64;
                 assert_eq!(values[0], 2.0 * ramp(k * PERIOD_NS), "the gain at {t} ns");
-                assert!(k * PERIOD_NS <= *t, "the gain at {t} ns is ahead of its input");
+                assert!(
+                    k * PERIOD_NS <= *t,
+                    "the gain at {t} ns is ahead of its input"
+                );
             }
         }
         assert_on_grid(&mine.iter().map(|f| f.1).collect::<Vec<_>>(), PERIOD_NS);
