@@ -111,7 +111,9 @@ fn id_of(channels: &[(String, u64)], topic: &str) -> u64 {
 }
 
 /// One decoded Message Data frame: subscription id, log time in ns, values.
-fn decode(frame: &[u8]) -> (u32, u64, Vec<f64>) {
+type Frame = (u32, u64, Vec<f64>);
+
+fn decode(frame: &[u8]) -> Frame {
     assert!(frame.len() > 13, "a frame of {} bytes", frame.len());
     assert_eq!(frame[0], 1, "opcode of Message Data");
     let sub = u32::from_le_bytes(frame[1..5].try_into().expect("4 bytes"));
@@ -133,10 +135,10 @@ fn collect_frames(
     subs: &[u32],
     n: usize,
     timeout: Duration,
-) -> (Vec<(u32, u64, Vec<f64>)>, Vec<Value>) {
+) -> (Vec<Frame>, Vec<Value>) {
     let until = Instant::now() + timeout;
     let (mut frames, mut texts) = (Vec::new(), Vec::new());
-    let enough = |frames: &Vec<(u32, u64, Vec<f64>)>| {
+    let enough = |frames: &Vec<Frame>| {
         subs.iter()
             .all(|s| frames.iter().filter(|f| f.0 == *s).count() >= n)
     };

@@ -258,9 +258,8 @@ mod tests {
             }
         }
         assert_eq!(counting::on_this_thread() - before, 0);
-        // The counter counts: a Vec's first push allocates.
-        let mut v = Vec::new();
-        v.push(1u8);
+        // The counter counts: a box allocates.
+        drop(std::hint::black_box(Box::new(1u8)));
         assert_eq!(counting::on_this_thread() - before, 1);
         assert!(feed.dropped() > 0);
     }
