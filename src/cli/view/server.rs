@@ -101,7 +101,7 @@ impl std::fmt::Display for ViewSummary {
         if dropped > 0 {
             write!(
                 f,
-                "; {dropped} dropped because a viewer fell behind ({} before the server, {} queued for slow clients); the run was not slowed",
+                "; {dropped} dropped because a viewer fell behind ({} before the server, {} queued for slow clients); the run did not wait for it",
                 self.dropped_at_source, self.dropped_for_clients
             )?;
         }
@@ -215,7 +215,10 @@ impl ViewServer {
             let (shared, stop) = (shared.clone(), stop.clone());
             std::thread::Builder::new()
                 .name("myoflow-view-dispatch".into())
-                .spawn(move || dispatch(&shared, &queued, &stop))
+                .spawn(move || {
+                    yield_to_the_graph();
+                    dispatch(&shared, &queued, &stop)
+                })
                 .map_err(ViewError::Start)?
         };
         let runtime = tokio::runtime::Builder::new_current_thread()
@@ -227,7 +230,10 @@ impl ViewServer {
             let shared = shared.clone();
             std::thread::Builder::new()
                 .name("myoflow-view".into())
-                .spawn(move || runtime.block_on(accept_loop(listener, shared, shutdown_rx)))
+                .spawn(move || {
+                    yield_to_the_graph();
+                    runtime.block_on(accept_loop(listener, shared, shutdown_rx))
+                })
                 .map_err(ViewError::Start)?
         };
         Ok(ViewServer {
@@ -265,6 +271,18 @@ impl ViewServer {
             dropped_at_source: self.shared.feed.dropped(),
             dropped_for_clients: self.shared.dropped_for_clients.load(Ordering::Relaxed),
         }
+    }
+}
+
+/// Lowers the calling thread's priority (nice 10), so that on a busy machine the graph's scheduler
+/// threads get the CPU before the viewer's: a viewer then loses samples rather than delays ticks.
+fn yield_to_the_graph() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority on this thread's own id (Linux threads have their own nice value); it
+    // only fails (harmlessly) where lowering priority is refused, which it never is.
+    unsafe {
+        let tid = libc::gettid();
+        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, 10);
     }
 }
 
