@@ -131,6 +131,9 @@ type Interest = (u32, bool);
 
 /// `myoflow view GRAPH`: serves the topics of a split graph's running hosts.
 pub fn view(args: ViewArgs) -> anyhow::Result<()> {
+    // The graph is read for its ports only: none of its components is built, so none writes a
+    // file, wherever its params point (`myoflow view` may run from any directory).
+    myoflow_engine::component::outputs::allow_outputs_anywhere(true);
     let mut registry = super::registry();
     let (graph, _plugins) = super::load_graph(&args.graph, &mut registry, args.plugins, &[])?;
     if let Some(host) = &args.host {
@@ -165,15 +168,16 @@ pub fn view(args: ViewArgs) -> anyhow::Result<()> {
     )?;
     announce(&server, ports.len());
     let until = args.duration.map(|d| Instant::now() + d.as_std());
+    let interrupted = interrupted()?;
     let mut subscribers = HashMap::new();
     loop {
         let left = until.map_or(Duration::from_secs(3600), |u| {
             u.saturating_duration_since(Instant::now())
         });
-        if left.is_zero() {
+        if left.is_zero() || interrupted.load(std::sync::atomic::Ordering::Relaxed) {
             break;
         }
-        let (channel, more) = match interest_rx.recv_timeout(left) {
+        let (channel, more) = match interest_rx.recv_timeout(left.min(Duration::from_millis(200))) {
             Ok(change) => change,
             Err(crossbeam_channel::RecvTimeoutError::Timeout) => continue,
             Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break,
@@ -203,4 +207,15 @@ pub fn view(args: ViewArgs) -> anyhow::Result<()> {
     drop(subscribers);
     println!("{}", server.finish());
     Ok(())
+}
+
+/// Set once SIGINT or SIGTERM arrives, so that `myoflow view` closes its connections and prints
+/// what it served.
+fn interrupted() -> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    #[cfg(unix)]
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, flag.clone())?;
+    }
+    Ok(flag)
 }
