@@ -3,7 +3,7 @@
 //! `{"values":[…]}` and hands a Message Data frame to every client subscribed to its channel.
 //!
 //! Everything a client controls is bounded: at most [`Limits::max_clients`] connections (more are
-//! refused with HTTP 503), messages of at most [`Limits::max_message_bytes`] (a larger one closes
+//! refused with HTTP 503, and beyond twice as many closed at once), messages of at most [`Limits::max_message_bytes`] (a larger one closes
 //! the connection), one subscription per channel (so at most as many as there are channels), a
 //! handshake within [`Limits::handshake_timeout`], and a queue of [`Limits::client_queue`] frames
 //! per client: a client that reads slower than the graph publishes loses frames (counted) rather
@@ -383,8 +383,12 @@ fn offers_foxglove(req: &Request) -> bool {
 
 async fn serve_client(stream: TcpStream, shared: Arc<Shared>) {
     let limits = shared.limits.clone();
-    let admitted = shared.connected.fetch_add(1, Ordering::SeqCst) < limits.max_clients;
+    let before = shared.connected.fetch_add(1, Ordering::SeqCst);
     let _slot = Reservation(&shared.connected);
+    if before >= 2 * limits.max_clients {
+        return; // a flood of connections: closed without a word
+    }
+    let admitted = before < limits.max_clients;
     let max_clients = limits.max_clients;
     let check = move |req: &Request, mut resp: Response| {
         if !admitted {
