@@ -26,7 +26,7 @@ fn write_graph(dir: &Path) -> std::path::PathBuf {
         &path,
         r#"[graph]
 name = "live"
-duration = "6 s"
+duration = "8 s"
 
 [components.ramp]
 kind = "source.signal"
