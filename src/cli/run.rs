@@ -53,6 +53,11 @@ pub struct RunArgs {
     /// CAP_SYS_NICE + CAP_IPC_LOCK, or rtprio/memlock limits (the run says so when refused).
     #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(i32).range(1..=99))]
     pub realtime: Option<i32>,
+    /// Serve the output ports of the components this process runs live to Foxglove (its WebSocket
+    /// protocol) on ADDR while the graph runs (default 127.0.0.1:8765; put it after the graph, or
+    /// write `--view=ADDR`). A slow viewer loses samples, counted; it never slows the run.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::view::DEFAULT_ADDR)]
+    pub view: Option<std::net::SocketAddr>,
     /// With --record: only these components or ports (`subject`, `subject.emg`), comma-separated.
     #[arg(long, value_name = "LIST", value_delimiter = ',', requires = "record")]
     pub record_only: Vec<String>,
@@ -146,6 +151,16 @@ pub fn run(args: RunArgs, as_json: bool) -> anyhow::Result<ExitCode> {
         None => None,
     };
     let before = Snapshot::of_outputs(&args.record.iter().cloned().collect::<Vec<_>>());
+    let viewer = match args.view {
+        Some(addr) => Some(super::view::serve_run(
+            addr,
+            &graph,
+            &mut runtime,
+            args.host.as_deref(),
+            args.clock,
+        )?),
+        None => None,
+    };
     let received = signals::watch(runtime.stop_handle())?;
     let line = ProgressLine::start(
         runtime.progress(),
@@ -183,6 +198,10 @@ pub fn run(args: RunArgs, as_json: bool) -> anyhow::Result<ExitCode> {
         }
         print_files(&files);
     }
+    let served = viewer.map(|v| v.finish());
+    if let Some(served) = served.as_ref().filter(|_| !as_json) {
+        println!("{served}");
+    }
     let alarms = host.map(|host| {
         if !as_json {
             print!("{}", host.summary());
@@ -201,6 +220,7 @@ pub fn run(args: RunArgs, as_json: bool) -> anyhow::Result<ExitCode> {
             None => serde_json::Value::Null,
         };
         doc["alarms"] = serde_json::json!(alarms.clone().unwrap_or_default());
+        doc["live_view"] = serde_json::json!(served.as_ref().map(|s| s.to_string()));
         json::print(&doc);
     }
     match alarms.filter(|a| !a.is_empty()) {
