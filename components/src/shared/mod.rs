@@ -3,13 +3,14 @@
 //! [`neurofuzzy`] modifier), the moving-window feeding of the windowed filters
 //! ([`dsp::moving_window`]), the scoring sinks' trial tables ([`report`]), the TOML model files'
 //! common checks ([`model_file`]), param checks ([`checks`]), crash-safe file writing
-//! ([`files`]) and MCAP recordings of ports ([`recording`]).
+//! ([`files`]), the figures' common layout, captions and CSV data ([`figure`]) and MCAP recordings of ports ([`recording`]).
 
 pub mod bayes;
 pub mod checks;
 pub mod clik;
 pub mod dsp;
 pub mod dynamics;
+pub mod figure;
 pub mod files;
 pub mod kinematics;
 pub mod model_file;

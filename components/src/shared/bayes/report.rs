@@ -16,7 +16,10 @@ pub const MAX_LISTED: usize = 1024;
 pub struct LearningReport {
     /// Samples (rows) the model was learned from.
     pub samples: usize,
-    /// Wall-clock time of the learning (tree and every mixture), seconds.
+    /// Wall-clock time of the learning (tree and every mixture), seconds: printed on the terminal,
+    /// never written (a regenerated model file must not differ by its timing); files that still
+    /// carry it load.
+    #[serde(default, skip_serializing)]
     pub elapsed_s: f64,
     /// Threads the mixtures were fitted on.
     pub threads: usize,

@@ -60,6 +60,9 @@ pub struct FitSummary {
     pub best_epoch_per_joint: Vec<usize>,
     /// ρ of the penalty ρ·mean(τ_i²)·Σ(v − 1)² per joint.
     pub regularization: f64,
+    /// Wall-clock time of the training, s: printed on the terminal, never written (a regenerated
+    /// model file must not differ by its timing); files that still carry it load.
+    #[serde(default, skip_serializing)]
     pub elapsed_s: f64,
     pub fixed_estimation_rms_nm: f64,
     pub modified_estimation_rms_nm: f64,

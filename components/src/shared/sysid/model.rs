@@ -78,7 +78,9 @@ pub struct FitMetrics {
     pub simulation_cost: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simulation_iterations: Option<usize>,
-    /// Wall-clock time of the fit in seconds.
+    /// Wall-clock time of the fit in seconds: printed on the terminal, never written (a regenerated
+    /// model file must not differ by its timing); files that still carry it load.
+    #[serde(default, skip_serializing)]
     pub elapsed_s: f64,
     /// Samples the model was estimated on (the start of the data).
     pub estimation_samples: usize,

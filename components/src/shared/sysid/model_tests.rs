@@ -26,7 +26,7 @@ fn reference_model() -> ArmaxModel {
             focus: "simulation".into(),
             simulation_cost: Some(0.5),
             simulation_iterations: Some(12),
-            elapsed_s: 0.004,
+            elapsed_s: 0.0,
             estimation_samples: 2800,
             validation_samples: 1200,
             estimation_free_run_fit_percent: 91.5,
@@ -72,6 +72,19 @@ fn a_model_survives_a_round_trip_through_its_file_exactly() {
     let text = model.to_toml_string();
     assert!(text.starts_with("# ARMAX model"), "{text}");
     assert_eq!(load_text(&text).unwrap(), model);
+}
+
+/// A regenerated model file must not differ by how long its fit took: the timing is printed, not
+/// written, and a file written before that still loads.
+#[test]
+fn a_model_file_carries_no_wall_clock_timing() {
+    let mut model = reference_model();
+    model.fit.as_mut().unwrap().elapsed_s = 12.5;
+    let text = model.to_toml_string();
+    assert!(!text.contains("elapsed"), "{text}");
+    let old = text.replace("estimation_samples =", "elapsed_s = 0.004\nestimation_samples =");
+    assert_ne!(old, text);
+    assert_eq!(load_text(&old).unwrap(), reference_model());
 }
 
 #[test]
