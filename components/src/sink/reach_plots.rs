@@ -1,5 +1,5 @@
 //! `sink.reach_plots`: the paper's Fig. 5 (hand paths with the motion-law lines) and Fig. 6 (distance
-//! error over time) as SVG files, one pair per target.
+//! error over time) as SVG files, one pair per target, each with its data as CSV.
 
 use std::path::PathBuf;
 
@@ -17,6 +17,11 @@ use figures::{draw_errors, draw_paths, LineSample, PathSample};
 /// `fig5_T<k>.svg` — the true, ARMAX-only and corrected hand paths with the motion-law line drawn at
 /// every tracker sample, one panel per speed, like the paper's Fig. 5 — and `fig6_T<k>.svg` — the
 /// distance between estimate and true hand over the reach, with and without the correction, like Fig. 6.
+/// Each figure's data is written beside it (`fig5_T<k>.csv`: speed, series, t_s, x_m, y_m — a
+/// motion-law line as two rows, its start and its end; `fig6_T<k>.csv`: speed, series, t_s,
+/// error_mm), and its caption is the SVG's `<title>`. The legend, every drawn series with the grey
+/// motion-law lines, sits below the panels; the speed panels share their axes, and Fig. 5 draws x
+/// and y on equal scales (a sideways error looks as large as it is).
 ///
 /// Ports: inputs `protocol` (f64 × 4), `true_hand`, `armax_hand`, `corrected_hand` (f64 × 2, m), `line`
 /// (f64 × 2: θ rad and 1 when the motion law trusts it, `corrector.motion_law`'s `line`), optional
@@ -26,7 +31,7 @@ use figures::{draw_errors, draw_paths, LineSample, PathSample};
 /// Choices: paths are recorded every `every_s` (10 ms) and the line every `line_every_s` (1/30 s, the
 /// tracker's period), each rounded to whole ticks (at least one), into buffers allocated at build time
 /// for `max_samples` and `max_lines` (further samples are not kept). Lines are drawn from `start_m`
-/// over `line_length_m`. The directory is relative to the graph file and created if missing.
+/// over `line_length_m`. Files are written atomically; the directory is relative to the graph file and created if missing.
 ///
 /// Refused when the graph loads: periods that are not positive or longer than a day, a line length
 /// that is not positive or longer than [`MAX_LINE_LENGTH_M`] (the figure's pixel arithmetic would
@@ -263,6 +268,7 @@ impl Component for ReachPlots {
             self.lines.push(LineSample {
                 target,
                 speed,
+                t,
                 theta_rad: line[0],
             });
         }
@@ -350,6 +356,70 @@ mod tests {
             !dir.join("fig5_T1.svg").exists(),
             "a target without reaches gets no figure"
         );
+    }
+
+    /// The CSV beside each figure holds what the figure plots: every point of every series, and
+    /// the motion-law lines' ends.
+    #[test]
+    fn the_data_beside_each_figure_is_the_plotted_series() {
+        use crate::shared::figure::read_csv;
+        let scratch = ScratchDir::new("reach_plots_csv");
+        let dir = scratch.path().to_path_buf();
+        let r = Rate::hz(100).unwrap();
+        let mut h = Harness::new::<ReachPlots>(params(dir.clone()), r).unwrap();
+        let hand = |k: u64| [0.3 + 0.004 * k as f64, 0.2];
+        for k in 0..50u64 {
+            let t = r.tick_time(k);
+            h.feed("protocol", t, &[1.0, 2.0, 1.0, 1.0]).unwrap();
+            h.feed("true_hand", t, &hand(k)).unwrap();
+            h.feed("armax_hand", t, &[hand(k)[0], 0.22]).unwrap();
+            h.feed("corrected_hand", t, &[hand(k)[0], 0.21]).unwrap();
+            h.feed("line", t, &[0.05, 1.0]).unwrap();
+        }
+        h.run_ticks(50).unwrap();
+        h.finish().unwrap();
+        let rows = |name: &str| read_csv(&std::fs::read_to_string(dir.join(name)).unwrap());
+        let num = |c: &String| c.parse::<f64>().unwrap();
+
+        let fig5 = rows("fig5_T2.csv");
+        assert_eq!(fig5[0], ["speed", "series", "t_s", "x_m", "y_m"]);
+        let corrected: Vec<[f64; 3]> = fig5[1..]
+            .iter()
+            .filter(|r| r[0] == "slow" && r[1] == "corrected")
+            .map(|r| [num(&r[2]), num(&r[3]), num(&r[4])])
+            .collect();
+        assert_eq!(corrected.len(), 50);
+        for (k, [t, x, y]) in corrected.into_iter().enumerate() {
+            assert!((t - k as f64 / 100.0).abs() < 1e-12, "t at {k}: {t}");
+            assert_eq!([x, y], [hand(k as u64)[0], 0.21], "sample {k}");
+        }
+        let series: std::collections::BTreeSet<&str> =
+            fig5[1..].iter().map(|r| r[1].as_str()).collect();
+        assert_eq!(
+            series.into_iter().collect::<Vec<_>>(),
+            ["armax_only", "corrected", "motion_law_line", "true"]
+        );
+        let line: Vec<&Vec<String>> = fig5.iter().filter(|r| r[1] == "motion_law_line").collect();
+        assert_eq!(line.len(), 2 * 17, "a line every 3 ticks, two ends each");
+        assert_eq!([num(&line[0][3]), num(&line[0][4])], [0.3, 0.2]);
+        assert_eq!(
+            [num(&line[1][3]), num(&line[1][4])],
+            [0.3 + 0.3 * 0.05f64.cos(), 0.2 + 0.3 * 0.05f64.sin()]
+        );
+
+        let fig6 = rows("fig6_T2.csv");
+        assert_eq!(fig6[0], ["speed", "series", "t_s", "error_mm"]);
+        let armax: Vec<f64> = fig6[1..]
+            .iter()
+            .filter(|r| r[1] == "armax_only")
+            .map(|r| num(&r[3]))
+            .collect();
+        assert_eq!(armax.len(), 50);
+        assert!(armax.iter().all(|e| (e - 20.0).abs() < 1e-9), "{armax:?}");
+
+        let svg = std::fs::read_to_string(dir.join("fig5_T2.svg")).unwrap();
+        assert!(svg.contains("<title>Fig. 5, target T2: "), "caption");
+        assert!(svg.contains("motion-law line"), "the grey lines are in the legend");
     }
 
     fn refused(p: ReachPlotsParams) -> String {
