@@ -246,7 +246,7 @@ fn the_figures_data_cover_the_run_every_10_ms() {
                 "fig_a_hand.csv",
                 "time_s,x_m,y_m,z_m,intended_x_m,intended_y_m,intended_z_m",
             ),
-            ("fig_b_emg.csv", "time_s,ch1_rms,"),
+            ("fig_b_emg.csv", "time_s,ch1_rms_mvc,"),
             ("fig_c_motor.csv", "time_s,tau1_nm,"),
         ] {
             let csv = std::fs::read_to_string(r.out.join(name)).unwrap();

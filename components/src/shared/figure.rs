@@ -104,9 +104,9 @@ pub struct LegendLayout {
     pub entries: Vec<Rect>,
 }
 
-/// The estimated width of `label` at `font_px`, px (sans-serif averages about 0.6 em a character).
+/// The estimated width of `label` at `font_px`, px (sans-serif averages about 0.55 em a character).
 fn label_px(label: &str, font_px: u32) -> u32 {
-    (label.chars().count() as u32 * font_px * 6).div_ceil(10)
+    (label.chars().count() as u32 * font_px * 11).div_ceil(20)
 }
 
 /// Lays `labels` out in centred rows across a strip at the bottom of a `width` × `height` figure,

@@ -11,7 +11,7 @@ use myoflow_engine::{
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use figures::{Sample, FILES};
+use figures::{Axes, Sample, FILES, MAX_AXIS};
 
 pub mod figures;
 
@@ -27,17 +27,22 @@ pub mod figures;
 /// Ports: inputs `hand`, `intended_hand` (f64 × 12: x, y, z m, r11…r33), `features` (f64 × 16,
 /// fractions of MVC), `motor_torque` (f64 × 7, N·m). No outputs.
 ///
+/// Each figure has one legend below its panels and its caption in the SVG `<title>`; the value
+/// axes are the data's or, given as `axes`, fixed (the same for a graph's conventional and
+/// proposed runs, so that their figures share their axes).
+///
 /// Choices: samples are recorded every `every_s` (10 ms), rounded to whole ticks (at least one), from
 /// the first tick every input has a sample, into a buffer allocated at build time for `max_samples`
 /// (later samples are not kept; a warning says so). Files are written atomically (a reader never
 /// sees half a figure); the directory is relative to the graph file and created if missing.
 ///
 /// Refused when the graph loads: an `every_s` that is not positive or longer than a day, a
-/// `max_samples` above [`MAX_SAMPLES`], and a `dir` that is an existing file or outside the
-/// directories a graph may write to.
+/// `max_samples` above [`MAX_SAMPLES`], an axis that is not an increasing pair of finite bounds,
+/// and a `dir` that is an existing file or outside the directories a graph may write to.
 pub struct ExoPlots {
     ports: ExoPlotsPorts,
     dir: PathBuf,
+    axes: Axes,
     every_ticks: u64,
     samples: Vec<Sample>,
     dropped: u64,
@@ -68,6 +73,12 @@ pub struct ExoPlotsParams {
     /// The most samples kept (at most 1 000 000). Default 20 000 (200 s at 10 ms).
     #[serde(default = "max_samples")]
     pub max_samples: usize,
+    /// Fixed value axes — give the compared runs of a graph (conventional and proposed) the same,
+    /// so that their figures compare: `hand_m = [[x0, x1], [y0, y1], [z0, z1]]`, `features = [lo,
+    /// hi]` (fractions of MVC), `motor_nm = [lo, hi]`. An axis not given is its data's range; data
+    /// beyond a fixed axis is clipped at the plot's edge.
+    #[serde(default)]
+    pub axes: Axes,
 }
 
 fn every() -> f64 {
@@ -95,6 +106,14 @@ impl ExoPlotsParams {
                 format!(
                     "must be at most {MAX_SAMPLES} (allocated when the graph is built), not {}",
                     self.max_samples
+                ),
+            ));
+        }
+        if let Some((key, [lo, hi])) = self.axes.invalid() {
+            return Err(BuildError::param(
+                &key,
+                format!(
+                    "must be [low, high] with low < high, both finite and within ±{MAX_AXIS}, not [{lo:?}, {hi:?}]"
                 ),
             ));
         }
@@ -141,6 +160,7 @@ impl ComponentKind for ExoPlots {
         Ok(ExoPlots {
             ports,
             dir: env.resolve(&p.dir),
+            axes: p.axes,
             every_ticks: ((p.every_s * hz).round() as u64).max(1),
             samples: Vec::with_capacity(p.max_samples),
             dropped: 0,
@@ -188,7 +208,7 @@ impl Component for ExoPlots {
                 self.samples.capacity()
             );
         }
-        figures::write_all(&self.dir, &self.samples).map_err(|e| {
+        figures::write_all(&self.dir, &self.samples, &self.axes).map_err(|e| {
             ComponentError::failed(format!(
                 "writing the figures in `{}`: {e}",
                 self.dir.display()

@@ -1,12 +1,16 @@
 //! Drawing and writing the figures of [`super`] (`sink.exo_plots`): plotters' SVG backend into a
-//! string, the data as CSV, each file written atomically.
+//! string ([`crate::shared::figure`]: one legend below the panels, the caption in the SVG
+//! `<title>`), the data as CSV, each file written atomically.
 
 use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::Path;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::shared::figure::{svg, time_range, value_range, with_legend_below, Area, DrawResult};
 
 /// One recorded instant.
 #[derive(Clone, Copy, Debug)]
@@ -23,6 +27,44 @@ pub struct Sample {
     pub motor: [f64; 7],
 }
 
+/// The value axes of the three figures, when the graph fixes them (e.g. the same for the
+/// conventional and the proposed controller, so that their figures compare); each is the data's
+/// range otherwise.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Axes {
+    /// (a)'s x, y and z axes, [low, high] m each.
+    #[serde(default)]
+    pub hand_m: Option<[[f64; 2]; 3]>,
+    /// (b)'s axis, [low, high] fractions of MVC.
+    #[serde(default)]
+    pub features: Option<[f64; 2]>,
+    /// (c)'s axis, [low, high] N·m.
+    #[serde(default)]
+    pub motor_nm: Option<[f64; 2]>,
+}
+
+/// The largest axis bound accepted, in the axis' unit.
+pub const MAX_AXIS: f64 = 1e6;
+
+impl Axes {
+    /// The first axis that is not a finite [low, high] with low < high within ±[`MAX_AXIS`]: its
+    /// key and its value.
+    pub fn invalid(&self) -> Option<(String, [f64; 2])> {
+        let hand = self.hand_m.iter().flat_map(|h| {
+            h.iter()
+                .enumerate()
+                .map(|(i, r)| (format!("axes.hand_m[{i}]"), *r))
+        });
+        let rest = [("axes.features", self.features), ("axes.motor_nm", self.motor_nm)]
+            .into_iter()
+            .filter_map(|(k, r)| r.map(|r| (k.to_string(), r)));
+        hand.chain(rest).find(|(_, [lo, hi])| {
+            !(lo.is_finite() && hi.is_finite() && lo < hi && lo.abs().max(hi.abs()) <= MAX_AXIS)
+        })
+    }
+}
+
 /// The files written, in `dir`.
 pub const FILES: [&str; 6] = [
     "fig_a_hand.svg",
@@ -32,9 +74,6 @@ pub const FILES: [&str; 6] = [
     "fig_c_motor.svg",
     "fig_c_motor.csv",
 ];
-
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
-type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// The seven motors' colours (and the actual/intended hand's).
 const COLOURS: [RGBColor; 7] = [
@@ -47,20 +86,30 @@ const COLOURS: [RGBColor; 7] = [
     RGBColor(227, 119, 194),
 ];
 
-/// Writes the three figures and their CSV files into `dir` (created if missing).
-pub fn write_all(dir: &Path, samples: &[Sample]) -> DrawResult {
+/// Writes the three figures and their CSV files into `dir` (created if missing), on `axes` where
+/// they are given.
+pub fn write_all(dir: &Path, samples: &[Sample], axes: &Axes) -> DrawResult {
     std::fs::create_dir_all(dir)?;
     let write = |name: &str, text: &str| {
         crate::shared::files::write_atomically(&dir.join(name), text.as_bytes())
     };
-    write(FILES[0], &svg(900, 900, |a| draw_hand(a, samples))?)?;
+    let caption = |what: &str| format!("{what}; data in the CSV of the same name");
+    let a = caption(
+        "(a) The hand position x, y and z (m, Σ₀) over time (s), actual (black) and intended (red)",
+    );
+    write(FILES[0], &svg((900, 930), &a, |r| draw_hand(r, samples, axes))?)?;
     write(FILES[1], &hand_csv(samples))?;
-    write(FILES[2], &svg(1200, 800, |a| draw_emg(a, samples))?)?;
+    let b = caption(
+        "(b) Eq. 1's RMS features of the 16 EMG channels (fractions of MVC) over time (s), one \
+         panel per channel on a shared axis, ch. 12 (extensor carpi ulnaris) in red",
+    );
+    write(FILES[2], &svg((1200, 830), &b, |r| draw_emg(r, samples, axes))?)?;
     write(
         FILES[3],
-        &table_csv(samples, ("ch", "_rms", 16), |s| &s.features),
+        &table_csv(samples, ("ch", "_rms_mvc", 16), |s| &s.features),
     )?;
-    write(FILES[4], &svg(900, 420, |a| draw_motor(a, samples))?)?;
+    let c = caption("(c) The seven motor torque commands (N·m) over time (s)");
+    write(FILES[4], &svg((900, 470), &c, |r| draw_motor(r, samples, axes))?)?;
     write(
         FILES[5],
         &table_csv(samples, ("tau", "_nm", 7), |s| &s.motor),
@@ -68,45 +117,10 @@ pub fn write_all(dir: &Path, samples: &[Sample]) -> DrawResult {
     Ok(())
 }
 
-/// An SVG of `width` × `height` px drawn by `draw` on the white root area (which `draw` splits).
-fn svg(
-    width: u32,
-    height: u32,
-    draw: impl FnOnce(&Area<'_>) -> DrawResult,
-) -> Result<String, Box<dyn std::error::Error>> {
-    let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, (width, height)).into_drawing_area();
-        root.fill(&WHITE)?;
-        draw(&root)?;
-        root.present()?;
-    }
-    Ok(text)
-}
-
-/// The time axis of the recording, s (a tenth of a second when it is empty or one sample).
-fn time_range(samples: &[Sample]) -> Range<f64> {
-    let t0 = samples.first().map_or(0.0, |s| s.t);
-    let t1 = samples.last().map_or(0.1, |s| s.t).max(t0 + 0.1);
-    t0..t1
-}
-
-/// The range holding every value of `values`, padded by 5 % (at least `min_pad`).
-fn value_range(values: impl Iterator<Item = f64>, min_pad: f64) -> Range<f64> {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if lo > hi {
-        return -1.0..1.0;
-    }
-    let pad = (0.05 * (hi - lo)).max(min_pad);
-    lo - pad..hi + pad
-}
-
-/// A curve of a panel: its legend, its line style, its (t, value) points.
+/// A curve of a panel: its name, its line style, its (t, value) points.
 type Curve = (String, ShapeStyle, Vec<(f64, f64)>);
 
-/// One panel with a caption and axis names; its curves and, with more than one, a legend box.
+/// One panel with a caption and axis names, and its curves (their legend is the figure's).
 fn panel(
     area: &Area<'_>,
     caption: &str,
@@ -127,47 +141,37 @@ fn panel(
         .y_desc(y_desc)
         .light_line_style(WHITE)
         .draw()?;
-    let legend = curves.len() > 1;
-    for (name, style, points) in curves {
-        let s = chart.draw_series(LineSeries::new(points, style))?;
-        if legend {
-            s.label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        }
-    }
-    if legend {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+    for (_, style, points) in curves {
+        chart.draw_series(LineSeries::new(points, style))?;
     }
     Ok(())
 }
 
 /// (a): x, y, z of the hand, actual and intended, one panel each.
-fn draw_hand(root: &Area<'_>, samples: &[Sample]) -> DrawResult {
-    let panels = root.split_evenly((3, 1));
-    for (i, area) in panels.iter().enumerate() {
+fn draw_hand(root: &Area<'_>, samples: &[Sample], axes: &Axes) -> DrawResult {
+    let actual = BLACK.stroke_width(2);
+    let intended = COLOURS[3].stroke_width(1);
+    let root = with_legend_below(root, &[("actual", actual), ("intended", intended)])?;
+    for (i, area) in root.split_evenly((3, 1)).iter().enumerate() {
         let axis = ["x", "y", "z"][i];
         let values = samples.iter().flat_map(|s| [s.hand[i], s.intended[i]]);
-        let ranges = (time_range(samples), value_range(values, 0.01));
+        let y = fixed_or(axes.hand_m.map(|h| h[i]), || value_range(values, 0.01));
         let curves = vec![
             (
                 "actual".to_string(),
-                BLACK.stroke_width(2),
+                actual,
                 samples.iter().map(|s| (s.t, s.hand[i])).collect(),
             ),
             (
                 "intended".to_string(),
-                COLOURS[3].stroke_width(1),
+                intended,
                 samples.iter().map(|s| (s.t, s.intended[i])).collect(),
             ),
         ];
         panel(
             area,
             &format!("(a) hand position {axis}"),
-            ranges,
+            (times(samples), y),
             &format!("{axis} (m)"),
             curves,
             16,
@@ -176,22 +180,39 @@ fn draw_hand(root: &Area<'_>, samples: &[Sample]) -> DrawResult {
     Ok(())
 }
 
+/// `fixed` as a range, or what `data` gives.
+fn fixed_or(fixed: Option<[f64; 2]>, data: impl FnOnce() -> Range<f64>) -> Range<f64> {
+    fixed.map_or_else(data, |[lo, hi]| lo..hi)
+}
+
+fn times(samples: &[Sample]) -> Range<f64> {
+    time_range(samples.iter().map(|s| s.t))
+}
+
 /// (b): the 16 features, a small panel per channel on one scale; ch. 12 (ECU) in red.
-fn draw_emg(root: &Area<'_>, samples: &[Sample]) -> DrawResult {
+fn draw_emg(root: &Area<'_>, samples: &[Sample], axes: &Axes) -> DrawResult {
     let top = samples
         .iter()
         .flat_map(|s| s.features)
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
-    let y = 0.0..(1.05 * top).max(0.01);
+    let y = fixed_or(axes.features, || 0.0..(1.05 * top).max(0.01));
+    let (other, ecu) = (COLOURS[0].stroke_width(1), COLOURS[3].stroke_width(1));
+    let root = with_legend_below(
+        root,
+        &[
+            ("RMS feature", other),
+            ("ch. 12, extensor carpi ulnaris", ecu),
+        ],
+    )?;
     for (ch, area) in root.split_evenly((4, 4)).iter().enumerate() {
-        let colour = if ch == 11 { COLOURS[3] } else { COLOURS[0] };
+        let style = if ch == 11 { ecu } else { other };
         let points = samples.iter().map(|s| (s.t, s.features[ch])).collect();
-        let curves = vec![(String::new(), colour.stroke_width(1), points)];
+        let curves = vec![(String::new(), style, points)];
         panel(
             area,
             &format!("(b) ch. {} RMS", ch + 1),
-            (time_range(samples), y.clone()),
+            (times(samples), y.clone()),
             "of MVC",
             curves,
             13,
@@ -201,22 +222,27 @@ fn draw_emg(root: &Area<'_>, samples: &[Sample]) -> DrawResult {
 }
 
 /// (c): the seven motor torques.
-fn draw_motor(root: &Area<'_>, samples: &[Sample]) -> DrawResult {
+fn draw_motor(root: &Area<'_>, samples: &[Sample], axes: &Axes) -> DrawResult {
     let values = samples.iter().flat_map(|s| s.motor);
-    let ranges = (time_range(samples), value_range(values, 0.1));
+    let y = fixed_or(axes.motor_nm, || value_range(values, 0.1));
+    let names: Vec<String> = (1..=7).map(|j| format!("motor {j}")).collect();
+    let styles: Vec<ShapeStyle> = COLOURS.iter().map(|c| c.stroke_width(1)).collect();
+    let legend: Vec<(&str, ShapeStyle)> =
+        names.iter().map(String::as_str).zip(styles.iter().copied()).collect();
+    let root = with_legend_below(root, &legend)?;
     let curves = (0..7)
         .map(|j| {
             (
-                format!("motor {}", j + 1),
-                COLOURS[j].stroke_width(1),
+                names[j].clone(),
+                styles[j],
                 samples.iter().map(|s| (s.t, s.motor[j])).collect(),
             )
         })
         .collect();
     panel(
-        root,
+        &root,
         "(c) motor torque commands",
-        ranges,
+        (times(samples), y),
         "torque (N·m)",
         curves,
         16,

@@ -7,6 +7,7 @@ fn params(dir: &std::path::Path, every_s: f64, max_samples: usize) -> ExoPlotsPa
         dir: dir.to_path_buf(),
         every_s,
         max_samples,
+        axes: Axes::default(),
     }
 }
 
@@ -69,7 +70,7 @@ fn the_three_figures_and_their_data_are_written_every_period() {
     );
     assert_eq!(lines[3], "0.04,1.4,2.4,3.4,4.4,5.4,6.4,7.4");
     let emg = read("fig_b_emg.csv");
-    assert!(emg.starts_with("time_s,ch1_rms,ch2_rms"));
+    assert!(emg.starts_with("time_s,ch1_rms_mvc,ch2_rms_mvc"));
     assert!(emg.lines().nth(1).unwrap().ends_with(",0.15,0.16"));
     assert!(read("fig_b_emg.svg").contains("ch. 12 RMS"));
 }
@@ -90,7 +91,50 @@ fn a_run_whose_inputs_never_arrive_still_writes_headed_files() {
     h.finish().unwrap();
     let csv = std::fs::read_to_string(dir.path().join("fig_b_emg.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1);
-    assert!(csv.ends_with("ch16_rms\n"));
+    assert!(csv.ends_with("ch16_rms_mvc\n"));
+}
+
+fn with_axes(dir: &std::path::Path, set: impl FnOnce(&mut Axes)) -> ExoPlotsParams {
+    let mut p = params(dir, 0.01, 10);
+    set(&mut p.axes);
+    p
+}
+
+/// The y-axis labels of an SVG: the texts of its tick labels.
+fn has_label(svg: &str, label: &str) -> bool {
+    svg.contains(&format!(">\n{label}\n</text>"))
+}
+
+/// Two runs given the same axes draw the same axes whatever their data: the conventional and the
+/// proposed controller's figures compare.
+#[test]
+fn fixed_axes_are_drawn_whatever_the_data() {
+    let dir = ScratchDir::new("exo_plots_axes");
+    let p = with_axes(dir.path(), |a| {
+        a.motor_nm = Some([-40.0, 40.0]);
+        a.features = Some([0.0, 0.5]);
+    });
+    run(p, 5);
+    let motor = std::fs::read_to_string(dir.path().join("fig_c_motor.svg")).unwrap();
+    assert!(has_label(&motor, "-40.0") && has_label(&motor, "40.0"), "{motor}");
+    let emg = std::fs::read_to_string(dir.path().join("fig_b_emg.svg")).unwrap();
+    assert!(has_label(&emg, "0.5"), "the features' axis reaches 0.5: {emg}");
+}
+
+#[test]
+fn every_figure_has_its_caption_and_one_legend_below_its_panels() {
+    let dir = ScratchDir::new("exo_plots_captions");
+    run(params(dir.path(), 0.01, 10), 3);
+    for (name, caption, legend) in [
+        ("fig_a_hand.svg", "<title>(a) The hand position", "intended"),
+        ("fig_b_emg.svg", "<title>(b) Eq. 1's RMS features", "ch. 12, extensor carpi ulnaris"),
+        ("fig_c_motor.svg", "<title>(c) The seven motor torque", "motor 7"),
+    ] {
+        let svg = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        assert!(svg.contains(caption), "{name}");
+        assert_eq!(svg.matches("<title>").count(), 1, "{name}");
+        assert_eq!(svg.matches(&format!(">\n{legend}\n</text>")).count(), 1, "{name}");
+    }
 }
 
 #[test]
@@ -102,6 +146,14 @@ fn bad_periods_sizes_and_directories_are_refused_at_their_key() {
         (params(dir.path(), 1e308, 10), "every_s"),
         (params(dir.path(), 0.01, MAX_SAMPLES + 1), "max_samples"),
         (params(&dir.write("file", "x"), 0.01, 10), "dir"),
+        (with_axes(dir.path(), |a| a.motor_nm = Some([1.0, 1.0])), "axes.motor_nm"),
+        (with_axes(dir.path(), |a| a.features = Some([0.0, f64::NAN])), "axes.features"),
+        (
+            with_axes(dir.path(), |a| {
+                a.hand_m = Some([[0.0, 1.0], [2.0, -2.0], [0.0, 1.0]])
+            }),
+            "axes.hand_m[1]",
+        ),
     ] {
         let err = harness(p, dir.path()).err().expect("refused").to_string();
         assert!(err.contains(&format!("`{key}`")), "{err}");

@@ -211,7 +211,10 @@ pub fn draw_paths(
     };
     let tl = if series.len() > 3 { ", corrected with the true line" } else { "" };
     let caption = format!(
-        "Fig. 5, target T{target}: the true hand path and its estimates (ARMAX only, corrected{tl})          in the tracker's x–y plane, m, on equal x and y scales shared by the speed panels, with          the motion-law line (grey) at every tracker sample; data in the CSV of the same name"
+        "Fig. 5, target T{target}: the true hand path and its estimates (ARMAX only, \
+         corrected{tl}) in the tracker's x–y plane, m, on equal x and y scales shared by the \
+         speed panels, with the motion-law line (grey) at every tracker sample; data in the CSV \
+         of the same name"
     );
     let text = svg((width, figure_height(width, plot_h, &legend)), &caption, |root| {
         let panels = with_legend_below(root, &legend)?;
@@ -276,7 +279,9 @@ pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResu
         .max(1.0);
     let width = PANEL_W * speeds;
     let caption = format!(
-        "Fig. 6, target T{target}: the distance between the estimated and the true hand, mm, over          the time in the reach, s, with and without the correction, one panel per speed on a          shared error axis; data in the CSV of the same name"
+        "Fig. 6, target T{target}: the distance between the estimated and the true hand, mm, \
+         over the time in the reach, s, with and without the correction, one panel per speed on \
+         a shared error axis; data in the CSV of the same name"
     );
     let text = svg((width, figure_height(width, 220, &legend)), &caption, |root| {
         let panels = with_legend_below(root, &legend)?;
