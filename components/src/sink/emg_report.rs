@@ -18,7 +18,9 @@ pub mod stats;
 
 /// Records an EMG recording's processing at every tick on which `raw` has a new sample, and at
 /// `stop` writes into `dir`:
-/// - `emg.svg`: one panel per channel with the filtered signal and its two envelopes over time;
+/// - `emg.svg`: one panel per channel with the filtered signal and its two envelopes over time,
+///   one legend below the panels, its caption in the SVG `<title>`; and its data, `emg.csv`:
+///   `time_s`, then `<channel>_filtered_<unit>`, `_envelope_<unit>`, `_rms_<unit>` per channel;
 /// - `channel_stats.csv`: one row per channel — the raw signal's mean, minimum and maximum; the
 ///   filtered signal's RMS, mean absolute value, waveform length and zero crossings over the run
 ///   ([`stats::ChannelStats`]); the envelopes' means and peaks (the RMS envelope's with its time).
@@ -60,7 +62,7 @@ pub const MAX_CHANNELS: usize = 64;
 /// The most recorded ticks × channels (`max_samples × channels`; 32 bytes each, allocated at build).
 pub const MAX_SAMPLES: usize = 4_000_000;
 /// The files written, in `dir`.
-pub const FILES: [&str; 2] = ["emg.svg", "channel_stats.csv"];
+pub const FILES: [&str; 3] = ["emg.svg", "channel_stats.csv", "emg.csv"];
 
 #[derive(Debug, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -248,6 +250,7 @@ impl EmgReport {
         };
         write(FILES[0], &figure::svg(&curves, &self.unit)?)?;
         write(FILES[1], &table)?;
+        write(FILES[2], &figure::csv(&curves, &self.unit))?;
         Ok(())
     }
 }

@@ -1,9 +1,13 @@
 //! The figure of [`super`] (`sink.emg_report`): one panel per channel with the filtered EMG and its
-//! two envelopes over time, drawn with plotters' SVG backend into a string.
-
-use std::ops::Range;
+//! two envelopes over time, drawn with plotters' SVG backend into a string
+//! ([`crate::shared::figure`]: one legend below the panels, the caption in the SVG `<title>`), and
+//! its data as CSV.
 
 use plotters::prelude::*;
+
+use crate::shared::figure::{
+    svg as figure_svg, time_range, value_range, with_legend_below, Area, Csv, DrawResult,
+};
 
 /// One channel's curves, as (time s, value) points.
 pub struct ChannelCurves<'a> {
@@ -13,51 +17,55 @@ pub struct ChannelCurves<'a> {
     pub rms: Vec<(f64, f64)>,
 }
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
-
 const GREY: RGBColor = RGBColor(170, 170, 170);
 const ORANGE: RGBColor = RGBColor(255, 127, 14);
 const BLUE: RGBColor = RGBColor(31, 119, 180);
 
-/// The SVG: channels in a grid two panels wide, each on the value range of its own filtered signal.
+/// The SVG: channels in a grid two panels wide, each on the value range of its own signals (the
+/// channels differ in gain; their time axes are the same).
 pub fn svg(
     channels: &[ChannelCurves<'_>],
     unit: &str,
 ) -> Result<String, Box<dyn std::error::Error>> {
     let rows = channels.len().div_ceil(2).max(1);
-    let mut text = String::new();
-    {
-        let height = 40 + 200 * rows as u32;
-        let root = SVGBackend::with_string(&mut text, (1200, height)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let (title, body) = root.split_vertically(40);
-        title.titled(
-            "filtered EMG (grey), linear envelope (orange), moving RMS (blue)",
-            ("sans-serif", 18),
-        )?;
+    let height = 40 + 200 * rows as u32;
+    let caption = format!(
+        "The filtered EMG (grey), its linear envelope (orange) and its moving RMS (blue) of each \
+         channel, {unit}, over time (s); data in the CSV of the same name"
+    );
+    let styles = [
+        GREY.stroke_width(1),
+        ORANGE.stroke_width(2),
+        BLUE.stroke_width(2),
+    ];
+    figure_svg((1200, height), &caption, |root| {
+        let legend = [
+            ("filtered EMG", styles[0]),
+            ("linear envelope", styles[1]),
+            ("moving RMS", styles[2]),
+        ];
+        let body = with_legend_below(root, &legend)?;
         for (c, area) in channels.iter().zip(body.split_evenly((rows, 2)).iter()) {
-            draw_channel(area, c, unit)?;
+            draw_channel(area, c, unit, &styles)?;
         }
-        root.present()?;
-    }
-    Ok(text)
+        Ok(())
+    })
 }
 
-fn draw_channel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
+fn draw_channel(
+    area: &Area<'_>,
     c: &ChannelCurves<'_>,
     unit: &str,
-) -> DrawResult
-where
-    DB::ErrorType: 'static,
-{
-    let t = time_range(&c.filtered);
+    [filtered, envelope, rms]: &[ShapeStyle; 3],
+) -> DrawResult {
+    let t = time_range(c.filtered.iter().map(|p| p.0));
     let y = value_range(
         c.filtered
             .iter()
             .chain(&c.rms)
             .chain(&c.envelope)
             .map(|p| p.1),
+        1e-9,
     );
     let mut chart = ChartBuilder::on(area)
         .caption(c.name, ("sans-serif", 14))
@@ -71,35 +79,31 @@ where
         .y_desc(unit)
         .light_line_style(WHITE)
         .draw()?;
-    chart.draw_series(LineSeries::new(
-        c.filtered.iter().copied(),
-        GREY.stroke_width(1),
-    ))?;
-    chart.draw_series(LineSeries::new(
-        c.envelope.iter().copied(),
-        ORANGE.stroke_width(2),
-    ))?;
-    chart.draw_series(LineSeries::new(c.rms.iter().copied(), BLUE.stroke_width(2)))?;
+    for (points, style) in [(&c.filtered, filtered), (&c.envelope, envelope), (&c.rms, rms)] {
+        chart.draw_series(LineSeries::new(points.iter().copied(), *style))?;
+    }
     Ok(())
 }
 
-/// The time axis, s (a tenth of a second when there are fewer than two points).
-fn time_range(points: &[(f64, f64)]) -> Range<f64> {
-    let t0 = points.first().map_or(0.0, |p| p.0);
-    let t1 = points.last().map_or(0.1, |p| p.0).max(t0 + 0.1);
-    t0..t1
-}
-
-/// The range of the finite `values`, padded by 5 % (−1..1 for none), within ±1e100 so that the
-/// pixel arithmetic stays finite (larger values are drawn clipped).
-fn value_range(values: impl Iterator<Item = f64>) -> Range<f64> {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .map(|v| v.clamp(-1e100, 1e100))
-        .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if lo > hi {
-        return -1.0..1.0;
+/// The figure's data: `time_s`, then `<channel>_filtered_<unit>`, `<channel>_envelope_<unit>` and
+/// `<channel>_rms_<unit>` for every channel, a row per recorded tick.
+pub fn csv(channels: &[ChannelCurves<'_>], unit: &str) -> String {
+    let mut columns = vec!["time_s".to_string()];
+    for c in channels {
+        for signal in ["filtered", "envelope", "rms"] {
+            columns.push(format!("{}_{signal}_{unit}", c.name));
+        }
     }
-    let pad = (0.05 * (hi - lo)).max(1e-9);
-    lo - pad..hi + pad
+    let mut table = Csv::new(columns);
+    let ticks = channels.first().map_or(0, |c| c.filtered.len());
+    let mut row = Vec::with_capacity(1 + 3 * channels.len());
+    for k in 0..ticks {
+        row.clear();
+        row.push(channels[0].filtered[k].0);
+        for c in channels {
+            row.extend([c.filtered[k].1, c.envelope[k].1, c.rms[k].1]);
+        }
+        table.row(&[], &row);
+    }
+    table.into_string()
 }

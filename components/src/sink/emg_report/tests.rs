@@ -11,7 +11,7 @@ fn harness(dir: &ScratchDir, params: &str) -> Result<Harness, String> {
 #[test]
 fn the_table_has_each_channels_statistics_over_the_ticks_raw_was_new() {
     let dir = ScratchDir::new("emg_report_table");
-    let mut h = harness(&dir, "dir = \"out\"\nchannel_names = [\"a\", \"b\"]").unwrap();
+    let mut h = harness(&dir, "dir = \"out\"\nunit = \"counts\"\nchannel_names = [\"a\", \"b\"]").unwrap();
     let rate = Rate::hz(200).unwrap();
     // Raw arrives on ticks 0–3 only; the other inputs on every tick (held by the engine after).
     let filtered = [[1.0, 0.5], [-2.0, 0.5], [2.0, -0.5], [0.0, 0.5]];
@@ -36,6 +36,33 @@ fn the_table_has_each_channels_statistics_over_the_ticks_raw_was_new() {
     );
     let svg = std::fs::read_to_string(dir.path().join("out/emg.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("</svg>"));
+    assert!(svg.contains("<title>The filtered EMG (grey)"), "caption");
+    for legend in ["filtered EMG", "linear envelope", "moving RMS"] {
+        assert!(svg.contains(&format!(">\n{legend}\n</text>")), "{legend}");
+    }
+    // The figure's data: what its curves plot, a row per recorded tick (raw new on ticks 0–3).
+    let data = crate::shared::figure::read_csv(
+        &std::fs::read_to_string(dir.path().join("out/emg.csv")).unwrap(),
+    );
+    assert_eq!(
+        data[0],
+        [
+            "time_s",
+            "a_filtered_counts",
+            "a_envelope_counts",
+            "a_rms_counts",
+            "b_filtered_counts",
+            "b_envelope_counts",
+            "b_rms_counts"
+        ]
+    );
+    assert_eq!(data.len(), 1 + 4);
+    for (k, row) in data[1..].iter().enumerate() {
+        let v: Vec<f64> = row.iter().map(|c| c.parse().unwrap()).collect();
+        let x = filtered[k];
+        assert!((v[0] - rate.tick_time(k as u64).as_secs_f64()).abs() < 1e-12);
+        assert_eq!(v[1..], [x[0], x[0].abs(), k as f64, x[1], x[1].abs(), 1.0]);
+    }
 }
 
 #[test]
