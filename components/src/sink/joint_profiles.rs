@@ -18,7 +18,8 @@ pub mod figure;
 /// Records up to three five-joint series every `every_s` and, at `stop`, writes into `dir` one
 /// figure per segment: `<name>.svg` and `<name>.csv`, or `<name>_<segment>.svg/.csv` when the
 /// `segment` input is connected (e.g. the subject's number): five panels q1 … q5 in degrees over
-/// time, one curve per series, labelled by `labels`.
+/// time, one curve per series, labelled by `labels` in one legend below the panels, the caption in
+/// the SVG `<title>`; the CSV holds the plotted degrees.
 ///
 /// Ports: inputs `first` (f64 × 5, rad), `second` and `third` (f64 × 5, rad; optional, one per
 /// label beyond the first), `segment` (f64 × 1; optional). No outputs.
@@ -231,13 +232,18 @@ impl JointProfiles {
                 format!("{}_{seg}", self.name)
             };
             let title = format!("{} — {}", stem, self.labels.join(", "));
+            let caption = format!(
+                "{stem}: the joint angles q1 … q5 (deg) over time (s), {}; data in the CSV of \
+                 the same name",
+                self.labels.join(", ")
+            );
             let write = |ext: &str, text: &str| {
                 crate::shared::files::write_atomically(
                     &self.dir.join(format!("{stem}.{ext}")),
                     text.as_bytes(),
                 )
             };
-            write("svg", &figure::svg(&title, &self.labels, part)?)?;
+            write("svg", &figure::svg(&title, &caption, &self.labels, part)?)?;
             write("csv", &figure::csv(&self.labels, part))?;
             start += len;
         }
@@ -277,9 +283,11 @@ mod tests {
         assert!(
             (second[1] - 0.2f64.to_degrees()).abs() < 1e-12 && (second[6] - 90.0).abs() < 1e-12
         );
-        assert!(std::fs::read_to_string(dir.path().join("figs/fig7_1.svg"))
-            .unwrap()
-            .contains("<svg"));
+        let svg = std::fs::read_to_string(dir.path().join("figs/fig7_1.svg")).unwrap();
+        assert!(svg.contains("<title>fig7_1: the joint angles q1 … q5 (deg) over time (s), human, robot;"));
+        for legend in ["human", "robot"] {
+            assert_eq!(svg.matches(&format!(">\n{legend}\n</text>")).count(), 1, "{legend}");
+        }
         let _ = Time::ZERO;
     }
 

@@ -1,10 +1,12 @@
 //! Drawing [`super`]'s figures: five panels (q1 … q5, degrees, over time), one curve per series,
-//! plotters' SVG backend into a string; and the plotted data as CSV.
+//! plotters' SVG backend into a string ([`crate::shared::figure`]: one legend below the panels,
+//! the caption in the SVG `<title>`); and the plotted data as CSV.
 
 use std::fmt::Write as _;
-use std::ops::Range;
 
 use plotters::prelude::*;
+
+use crate::shared::figure::{self, time_range, value_range, with_legend_below, Area, DrawResult};
 
 /// One recorded instant: time (s), segment, and up to three series of five angles (rad).
 #[derive(Clone, Copy, Debug)]
@@ -14,81 +16,62 @@ pub struct Sample {
     pub series: [[f64; 5]; 3],
 }
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
-
 const STYLES: [(RGBColor, u32); 3] = [
     (RGBColor(0, 0, 0), 2),
     (RGBColor(214, 39, 40), 2),
     (RGBColor(31, 119, 180), 2),
 ];
 
-fn range_of(values: impl Iterator<Item = f64>) -> Range<f64> {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if lo > hi {
-        return -1.0..1.0;
-    }
-    let pad = (0.05 * (hi - lo)).max(1.0);
-    lo - pad..hi + pad
-}
-
-/// The SVG of `samples` (one segment's), `labels` naming the series drawn.
+/// The SVG of `samples` (one segment's), `labels` naming the series drawn, under the heading
+/// `title`, with `caption` as its `<title>`: one legend below the five panels.
 pub fn svg(
     title: &str,
+    caption: &str,
     labels: &[String],
     samples: &[Sample],
 ) -> Result<String, Box<dyn std::error::Error>> {
-    let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, (900, 1100)).into_drawing_area();
-        root.fill(&WHITE)?;
+    let styles: Vec<ShapeStyle> = STYLES[..labels.len()]
+        .iter()
+        .map(|(colour, width)| colour.stroke_width(*width))
+        .collect();
+    let legend: Vec<(&str, ShapeStyle)> = labels
+        .iter()
+        .map(String::as_str)
+        .zip(styles.iter().copied())
+        .collect();
+    figure::svg((900, 1130), caption, |root| {
         let root = root.titled(title, ("sans-serif", 20))?;
+        let root = with_legend_below(&root, &legend)?;
         for (j, area) in root.split_evenly((5, 1)).iter().enumerate() {
-            draw_joint(area, j, labels, samples)?;
+            draw_joint(area, j, &styles, samples)?;
         }
-        root.present()?;
-    }
-    Ok(text)
+        Ok(())
+    })
 }
 
-fn draw_joint(
-    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
-    j: usize,
-    labels: &[String],
-    samples: &[Sample],
-) -> DrawResult {
-    let n = labels.len();
-    let t0 = samples.first().map_or(0.0, |s| s.t);
-    let t1 = samples.last().map_or(0.1, |s| s.t).max(t0 + 0.1);
+fn draw_joint(area: &Area<'_>, j: usize, styles: &[ShapeStyle], samples: &[Sample]) -> DrawResult {
+    let degrees = |s: &Sample, k: usize| s.series[k][j].to_degrees();
     let values = samples
         .iter()
-        .flat_map(|s| (0..n).map(move |k| s.series[k][j].to_degrees()));
+        .flat_map(|s| (0..styles.len()).map(move |k| degrees(s, k)));
     let mut chart = ChartBuilder::on(area)
         .margin(6)
         .x_label_area_size(26)
         .y_label_area_size(52)
-        .build_cartesian_2d(t0..t1, range_of(values))?;
+        .build_cartesian_2d(
+            time_range(samples.iter().map(|s| s.t)),
+            value_range(values, 1.0),
+        )?;
     chart
         .configure_mesh()
         .x_desc("time (s)")
         .y_desc(format!("q{} (deg)", j + 1))
         .light_line_style(WHITE)
         .draw()?;
-    for (k, label) in labels.iter().enumerate() {
-        let (colour, width) = STYLES[k];
-        let style = colour.stroke_width(width);
-        let points = samples.iter().map(|s| (s.t, s.series[k][j].to_degrees()));
-        chart
-            .draw_series(LineSeries::new(points, style))?
-            .label(label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+    for (k, style) in styles.iter().enumerate() {
+        let points = samples.iter().map(|s| (s.t, degrees(s, k)));
+        chart.draw_series(LineSeries::new(points, *style))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
     Ok(())
 }
 
