@@ -1,7 +1,9 @@
-//! Param checks several kinds share: a number within bounds (NaN refused), and the wearer's stature,
-//! body mass and segment lengths as `driver.exo_sim` bounds them.
+//! Param checks several kinds share: a number within bounds (NaN refused), the wearer's stature,
+//! body mass and segment lengths as `driver.exo_sim` bounds them, and a sink's output directory.
 
-use myoflow_engine::BuildError;
+use std::path::Path;
+
+use myoflow_engine::{BuildError, DeclareContext};
 
 use crate::shared::kinematics::exo7::SegmentLengths;
 
@@ -38,4 +40,20 @@ pub fn wearer_lengths(
         }
         None => Ok(SegmentLengths::de_leva(stature_m)),
     }
+}
+
+/// Refuses, at `dir`, an output directory outside where a graph may write or that is an existing
+/// file, and any of `files` in it that may not be written.
+pub fn output_dir(cx: &DeclareContext<'_>, dir: &Path, files: &[&str]) -> Result<(), BuildError> {
+    let resolved = cx.resolve_output("dir", dir)?;
+    if resolved.exists() && !resolved.is_dir() {
+        return Err(BuildError::param(
+            "dir",
+            format!("`{}` is a file; name a directory", resolved.display()),
+        ));
+    }
+    for name in files {
+        cx.resolve_output("dir", &dir.join(name))?;
+    }
+    Ok(())
 }

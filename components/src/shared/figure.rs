@@ -18,6 +18,17 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 pub type DrawResult = Result<(), Box<dyn std::error::Error>>;
 pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
+/// Colours for series, distinguishable in print (Tableau 10, its first seven).
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+];
+
 /// The legend's font size, px.
 pub const LEGEND_FONT_PX: u32 = 14;
 /// The length of the line sample before a legend label, px.
@@ -89,7 +100,10 @@ impl Rect {
 
     /// Whether `o` lies wholly inside.
     pub fn contains(&self, o: &Rect) -> bool {
-        o.x >= self.x && o.y >= self.y && o.x + o.w <= self.x + self.w && o.y + o.h <= self.y + self.h
+        o.x >= self.x
+            && o.y >= self.y
+            && o.x + o.w <= self.x + self.w
+            && o.y + o.h <= self.y + self.h
     }
 }
 
@@ -134,7 +148,15 @@ pub fn legend_layout(width: u32, height: u32, labels: &[&str]) -> LegendLayout {
     }
     let strip_h = (rows.len() as u32 * ROW_PX + 2 * GAP_PX).min(height / 2);
     let strip_y = height - strip_h;
-    let mut entries = vec![Rect { x: 0, y: 0, w: 0, h: 0 }; labels.len()];
+    let mut entries = vec![
+        Rect {
+            x: 0,
+            y: 0,
+            w: 0,
+            h: 0
+        };
+        labels.len()
+    ];
     for (r, row) in rows.iter().enumerate() {
         let total: u32 = row.iter().map(|&i| widths[i]).sum::<u32>()
             + SPACING_PX * (row.len() as u32).saturating_sub(1);
@@ -179,7 +201,8 @@ pub fn with_legend_below<'a>(
     let labels: Vec<&str> = entries.iter().map(|e| e.0).collect();
     let layout = legend_layout(width, height, &labels);
     let (data, strip) = root.split_vertically(layout.data.h);
-    let font = TextStyle::from(("sans-serif", LEGEND_FONT_PX).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let font = TextStyle::from(("sans-serif", LEGEND_FONT_PX).into_font())
+        .pos(Pos::new(HPos::Left, VPos::Center));
     let top = layout.legend.y as i32;
     for ((label, style), r) in entries.iter().zip(&layout.entries) {
         let (x, y) = (r.x as i32, r.y as i32 - top + r.h as i32 / 2);
@@ -224,11 +247,7 @@ pub fn time_range(times: impl IntoIterator<Item = f64>) -> Range<f64> {
 /// Widens the one of `x` and `y` that has fewer units a pixel, about its centre, so that a unit is
 /// as long on both axes of a plotting area of `px` = (width, height): a path's sideways error then
 /// looks as large as it is. Empty or reversed ranges are taken as a span of 1e-9.
-pub fn equal_aspect(
-    x: Range<f64>,
-    y: Range<f64>,
-    (w, h): (u32, u32),
-) -> (Range<f64>, Range<f64>) {
+pub fn equal_aspect(x: Range<f64>, y: Range<f64>, (w, h): (u32, u32)) -> (Range<f64>, Range<f64>) {
     let (w, h) = (f64::from(w.max(1)), f64::from(h.max(1)));
     let span = |r: &Range<f64>| (r.end - r.start).max(1e-9);
     let per_px = (span(&x) / w).max(span(&y) / h);
@@ -371,13 +390,19 @@ mod tests {
         // 0.3 m over 300 px and 0.1 m over 200 px: y must show 0.2 m.
         let (x, y) = equal_aspect(0.3..0.6, 0.2..0.3, (300, 200));
         assert_eq!(x, 0.3..0.6);
-        assert!((y.start - 0.15).abs() < 1e-12 && (y.end - 0.35).abs() < 1e-12, "{y:?}");
+        assert!(
+            (y.start - 0.15).abs() < 1e-12 && (y.end - 0.35).abs() < 1e-12,
+            "{y:?}"
+        );
         let per_px = |r: &Range<f64>, px: f64| (r.end - r.start) / px;
         assert!((per_px(&x, 300.0) - per_px(&y, 200.0)).abs() < 1e-15);
         // The other way round: a tall path widens x.
         let (x, y) = equal_aspect(0.0..0.1, 0.0..1.0, (200, 200));
         assert_eq!(y, 0.0..1.0);
-        assert!((x.start + 0.45).abs() < 1e-12 && (x.end - 0.55).abs() < 1e-12, "{x:?}");
+        assert!(
+            (x.start + 0.45).abs() < 1e-12 && (x.end - 0.55).abs() < 1e-12,
+            "{x:?}"
+        );
     }
 
     #[test]
@@ -412,7 +437,10 @@ mod tests {
             assert_eq!(l.data.h + l.legend.h, 440);
             assert_eq!(l.legend.h, rows * ROW_PX + 2 * GAP_PX, "{width} px wide");
             for (i, e) in l.entries.iter().enumerate() {
-                assert!(l.legend.contains(e), "{width}: entry {i} {e:?} outside {l:?}");
+                assert!(
+                    l.legend.contains(e),
+                    "{width}: entry {i} {e:?} outside {l:?}"
+                );
                 assert!(!l.data.overlaps(e));
                 for o in &l.entries[i + 1..] {
                     assert!(!e.overlaps(o), "{width}: {e:?} and {o:?}");
@@ -432,7 +460,10 @@ mod tests {
     #[test]
     fn shared_ranges_hold_every_panel_and_ignore_non_finite_values() {
         let r = value_range([1.0, f64::NAN, 3.0, f64::INFINITY], 0.0);
-        assert!((r.start - 0.9).abs() < 1e-12 && (r.end - 3.1).abs() < 1e-12, "{r:?}");
+        assert!(
+            (r.start - 0.9).abs() < 1e-12 && (r.end - 3.1).abs() < 1e-12,
+            "{r:?}"
+        );
         assert_eq!(value_range([], 1.0), -1.0..1.0);
         assert_eq!(value_range([2.0], 0.5), 1.5..2.5);
         assert_eq!(time_range([0.5, 0.6, 2.0]), 0.5..2.0);

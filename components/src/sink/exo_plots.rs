@@ -117,16 +117,7 @@ impl ExoPlotsParams {
                 ),
             ));
         }
-        let dir = cx.resolve_output("dir", &self.dir)?;
-        if dir.exists() && !dir.is_dir() {
-            return Err(BuildError::param(
-                "dir",
-                format!("`{}` is a file; name a directory", dir.display()),
-            ));
-        }
-        for name in FILES {
-            cx.resolve_output("dir", &self.dir.join(name))?;
-        }
+        crate::shared::checks::output_dir(cx, &self.dir, &FILES)?;
         Ok(())
     }
 }

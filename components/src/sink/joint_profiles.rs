@@ -115,14 +115,8 @@ impl JointProfilesParams {
                 format!("must be at most {MAX_SAMPLES} (allocated when the graph is built)"),
             ));
         }
-        let dir = cx.resolve_output("dir", &self.dir)?;
-        if dir.exists() && !dir.is_dir() {
-            return Err(BuildError::param(
-                "dir",
-                format!("`{}` is a file; name a directory", dir.display()),
-            ));
-        }
-        cx.resolve_output("dir", &self.dir.join(format!("{}.svg", self.name)))?;
+        let files = ["svg", "csv"].map(|ext| format!("{}.{ext}", self.name));
+        crate::shared::checks::output_dir(cx, &self.dir, &files.each_ref().map(String::as_str))?;
         Ok(())
     }
 }
@@ -284,9 +278,15 @@ mod tests {
             (second[1] - 0.2f64.to_degrees()).abs() < 1e-12 && (second[6] - 90.0).abs() < 1e-12
         );
         let svg = std::fs::read_to_string(dir.path().join("figs/fig7_1.svg")).unwrap();
-        assert!(svg.contains("<title>fig7_1: the joint angles q1 … q5 (deg) over time (s), human, robot;"));
+        assert!(svg.contains(
+            "<title>fig7_1: the joint angles q1 … q5 (deg) over time (s), human, robot;"
+        ));
         for legend in ["human", "robot"] {
-            assert_eq!(svg.matches(&format!(">\n{legend}\n</text>")).count(), 1, "{legend}");
+            assert_eq!(
+                svg.matches(&format!(">\n{legend}\n</text>")).count(),
+                1,
+                "{legend}"
+            );
         }
         let _ = Time::ZERO;
     }

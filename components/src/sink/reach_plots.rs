@@ -156,13 +156,7 @@ impl ReachPlotsParams {
                 ));
             }
         }
-        let dir = cx.resolve_output("dir", &self.dir)?;
-        if dir.exists() && !dir.is_dir() {
-            return Err(BuildError::param(
-                "dir",
-                format!("`{}` is a file; name a directory", dir.display()),
-            ));
-        }
+        crate::shared::checks::output_dir(cx, &self.dir, &[])?;
         Ok(())
     }
 }
@@ -419,7 +413,10 @@ mod tests {
 
         let svg = std::fs::read_to_string(dir.join("fig5_T2.svg")).unwrap();
         assert!(svg.contains("<title>Fig. 5, target T2: "), "caption");
-        assert!(svg.contains("motion-law line"), "the grey lines are in the legend");
+        assert!(
+            svg.contains("motion-law line"),
+            "the grey lines are in the legend"
+        );
     }
 
     fn refused(p: ReachPlotsParams) -> String {

@@ -65,7 +65,13 @@ fn a_learned_model_survives_the_file() {
     let back = BiomimeticModel::load(&path).unwrap();
     assert_eq!(back.joints(), model.joints());
     assert_eq!(back.tree(), model.tree());
-    assert_eq!(back.learning, model.learning);
+    // The learning time is printed, not written: a regenerated file does not differ by it.
+    assert!(!std::fs::read_to_string(&path).unwrap().contains("elapsed"));
+    let untimed = model.learning.clone().map(|mut l| {
+        l.elapsed_s = 0.0;
+        l
+    });
+    assert_eq!(back.learning, untimed);
     for j in 0..5 {
         let (a, b) = (model.pair(j), back.pair(j));
         assert_eq!(a.is_some(), b.is_some());

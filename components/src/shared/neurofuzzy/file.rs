@@ -300,6 +300,44 @@ mod tests {
         assert_eq!(back, m);
     }
 
+    /// A regenerated model file does not differ by how long its training took.
+    #[test]
+    fn the_fit_summary_is_written_without_its_wall_clock_time() {
+        let fit = FitSummary {
+            source: "calibration.csv".into(),
+            sample_rate_hz: 100.0,
+            estimation_samples: 30,
+            validation_samples: 10,
+            epochs: 5,
+            best_epoch_per_joint: vec![5, 4],
+            regularization: 1e-4,
+            elapsed_s: 10.5,
+            fixed_estimation_rms_nm: 1.0,
+            modified_estimation_rms_nm: 0.5,
+            fixed_validation_rms_nm: 1.1,
+            modified_validation_rms_nm: 0.6,
+            fixed_validation_rms_per_joint_nm: vec![1.1, 1.0],
+            modified_validation_rms_per_joint_nm: vec![0.6, 0.5],
+        };
+        let m = NeuroFuzzyModel {
+            fit: Some(fit.clone()),
+            ..model()
+        };
+        let text = m.to_toml();
+        assert!(
+            text.contains("epochs = 5") && !text.contains("elapsed"),
+            "{text}"
+        );
+        let back = NeuroFuzzyModel::parse(&text, Path::new("m.toml")).unwrap();
+        assert_eq!(
+            back.fit,
+            Some(FitSummary {
+                elapsed_s: 0.0,
+                ..fit
+            })
+        );
+    }
+
     #[test]
     fn problems_are_reported_where_they_are() {
         let text = model().to_toml();

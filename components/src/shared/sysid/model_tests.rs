@@ -82,9 +82,18 @@ fn a_model_file_carries_no_wall_clock_timing() {
     model.fit.as_mut().unwrap().elapsed_s = 12.5;
     let text = model.to_toml_string();
     assert!(!text.contains("elapsed"), "{text}");
-    let old = text.replace("estimation_samples =", "elapsed_s = 0.004\nestimation_samples =");
+    let old = text.replace(
+        "estimation_samples =",
+        "elapsed_s = 0.004\nestimation_samples =",
+    );
     assert_ne!(old, text);
-    assert_eq!(load_text(&old).unwrap(), reference_model());
+    assert_eq!(load_text(&text).unwrap(), reference_model());
+    let loaded = load_text(&old).unwrap();
+    assert_eq!(
+        loaded.fit.as_ref().unwrap().elapsed_s,
+        0.004,
+        "an older file still loads"
+    );
 }
 
 #[test]

@@ -6,7 +6,7 @@
 use plotters::prelude::*;
 
 use crate::shared::figure::{
-    svg as figure_svg, time_range, value_range, with_legend_below, Area, Csv, DrawResult,
+    svg as figure_svg, time_range, value_range, with_legend_below, Area, Csv, DrawResult, PALETTE,
 };
 
 /// One channel's curves, as (time s, value) points.
@@ -18,8 +18,8 @@ pub struct ChannelCurves<'a> {
 }
 
 const GREY: RGBColor = RGBColor(170, 170, 170);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
-const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = PALETTE[1];
+const BLUE: RGBColor = PALETTE[0];
 
 /// The SVG: channels in a grid two panels wide, each on the value range of its own signals (the
 /// channels differ in gain; their time axes are the same).
@@ -79,7 +79,11 @@ fn draw_channel(
         .y_desc(unit)
         .light_line_style(WHITE)
         .draw()?;
-    for (points, style) in [(&c.filtered, filtered), (&c.envelope, envelope), (&c.rms, rms)] {
+    for (points, style) in [
+        (&c.filtered, filtered),
+        (&c.envelope, envelope),
+        (&c.rms, rms),
+    ] {
         chart.draw_series(LineSeries::new(points.iter().copied(), *style))?;
     }
     Ok(())

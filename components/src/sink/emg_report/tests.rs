@@ -11,7 +11,11 @@ fn harness(dir: &ScratchDir, params: &str) -> Result<Harness, String> {
 #[test]
 fn the_table_has_each_channels_statistics_over_the_ticks_raw_was_new() {
     let dir = ScratchDir::new("emg_report_table");
-    let mut h = harness(&dir, "dir = \"out\"\nunit = \"counts\"\nchannel_names = [\"a\", \"b\"]").unwrap();
+    let mut h = harness(
+        &dir,
+        "dir = \"out\"\nunit = \"counts\"\nchannel_names = [\"a\", \"b\"]",
+    )
+    .unwrap();
     let rate = Rate::hz(200).unwrap();
     // Raw arrives on ticks 0–3 only; the other inputs on every tick (held by the engine after).
     let filtered = [[1.0, 0.5], [-2.0, 0.5], [2.0, -0.5], [0.0, 0.5]];

@@ -10,7 +10,9 @@ use plotters::prelude::*;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::shared::figure::{svg, time_range, value_range, with_legend_below, Area, DrawResult};
+use crate::shared::figure::{
+    svg, time_range, value_range, with_legend_below, Area, DrawResult, PALETTE,
+};
 
 /// One recorded instant.
 #[derive(Clone, Copy, Debug)]
@@ -56,9 +58,12 @@ impl Axes {
                 .enumerate()
                 .map(|(i, r)| (format!("axes.hand_m[{i}]"), *r))
         });
-        let rest = [("axes.features", self.features), ("axes.motor_nm", self.motor_nm)]
-            .into_iter()
-            .filter_map(|(k, r)| r.map(|r| (k.to_string(), r)));
+        let rest = [
+            ("axes.features", self.features),
+            ("axes.motor_nm", self.motor_nm),
+        ]
+        .into_iter()
+        .filter_map(|(k, r)| r.map(|r| (k.to_string(), r)));
         hand.chain(rest).find(|(_, [lo, hi])| {
             !(lo.is_finite() && hi.is_finite() && lo < hi && lo.abs().max(hi.abs()) <= MAX_AXIS)
         })
@@ -75,16 +80,8 @@ pub const FILES: [&str; 6] = [
     "fig_c_motor.csv",
 ];
 
-/// The seven motors' colours (and the actual/intended hand's).
-const COLOURS: [RGBColor; 7] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-];
+/// The seven motors' colours (and the intended hand's, the features').
+const COLOURS: [RGBColor; 7] = PALETTE;
 
 /// Writes the three figures and their CSV files into `dir` (created if missing), on `axes` where
 /// they are given.
@@ -97,19 +94,28 @@ pub fn write_all(dir: &Path, samples: &[Sample], axes: &Axes) -> DrawResult {
     let a = caption(
         "(a) The hand position x, y and z (m, Σ₀) over time (s), actual (black) and intended (red)",
     );
-    write(FILES[0], &svg((900, 930), &a, |r| draw_hand(r, samples, axes))?)?;
+    write(
+        FILES[0],
+        &svg((900, 930), &a, |r| draw_hand(r, samples, axes))?,
+    )?;
     write(FILES[1], &hand_csv(samples))?;
     let b = caption(
         "(b) Eq. 1's RMS features of the 16 EMG channels (fractions of MVC) over time (s), one \
          panel per channel on a shared axis, ch. 12 (extensor carpi ulnaris) in red",
     );
-    write(FILES[2], &svg((1200, 830), &b, |r| draw_emg(r, samples, axes))?)?;
+    write(
+        FILES[2],
+        &svg((1200, 830), &b, |r| draw_emg(r, samples, axes))?,
+    )?;
     write(
         FILES[3],
         &table_csv(samples, ("ch", "_rms_mvc", 16), |s| &s.features),
     )?;
     let c = caption("(c) The seven motor torque commands (N·m) over time (s)");
-    write(FILES[4], &svg((900, 470), &c, |r| draw_motor(r, samples, axes))?)?;
+    write(
+        FILES[4],
+        &svg((900, 470), &c, |r| draw_motor(r, samples, axes))?,
+    )?;
     write(
         FILES[5],
         &table_csv(samples, ("tau", "_nm", 7), |s| &s.motor),
@@ -227,8 +233,11 @@ fn draw_motor(root: &Area<'_>, samples: &[Sample], axes: &Axes) -> DrawResult {
     let y = fixed_or(axes.motor_nm, || value_range(values, 0.1));
     let names: Vec<String> = (1..=7).map(|j| format!("motor {j}")).collect();
     let styles: Vec<ShapeStyle> = COLOURS.iter().map(|c| c.stroke_width(1)).collect();
-    let legend: Vec<(&str, ShapeStyle)> =
-        names.iter().map(String::as_str).zip(styles.iter().copied()).collect();
+    let legend: Vec<(&str, ShapeStyle)> = names
+        .iter()
+        .map(String::as_str)
+        .zip(styles.iter().copied())
+        .collect();
     let root = with_legend_below(root, &legend)?;
     let curves = (0..7)
         .map(|j| {

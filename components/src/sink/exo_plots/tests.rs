@@ -116,9 +116,15 @@ fn fixed_axes_are_drawn_whatever_the_data() {
     });
     run(p, 5);
     let motor = std::fs::read_to_string(dir.path().join("fig_c_motor.svg")).unwrap();
-    assert!(has_label(&motor, "-40.0") && has_label(&motor, "40.0"), "{motor}");
+    assert!(
+        has_label(&motor, "-40.0") && has_label(&motor, "40.0"),
+        "{motor}"
+    );
     let emg = std::fs::read_to_string(dir.path().join("fig_b_emg.svg")).unwrap();
-    assert!(has_label(&emg, "0.5"), "the features' axis reaches 0.5: {emg}");
+    assert!(
+        has_label(&emg, "0.5"),
+        "the features' axis reaches 0.5: {emg}"
+    );
 }
 
 #[test]
@@ -127,13 +133,25 @@ fn every_figure_has_its_caption_and_one_legend_below_its_panels() {
     run(params(dir.path(), 0.01, 10), 3);
     for (name, caption, legend) in [
         ("fig_a_hand.svg", "<title>(a) The hand position", "intended"),
-        ("fig_b_emg.svg", "<title>(b) Eq. 1's RMS features", "ch. 12, extensor carpi ulnaris"),
-        ("fig_c_motor.svg", "<title>(c) The seven motor torque", "motor 7"),
+        (
+            "fig_b_emg.svg",
+            "<title>(b) Eq. 1's RMS features",
+            "ch. 12, extensor carpi ulnaris",
+        ),
+        (
+            "fig_c_motor.svg",
+            "<title>(c) The seven motor torque",
+            "motor 7",
+        ),
     ] {
         let svg = std::fs::read_to_string(dir.path().join(name)).unwrap();
         assert!(svg.contains(caption), "{name}");
         assert_eq!(svg.matches("<title>").count(), 1, "{name}");
-        assert_eq!(svg.matches(&format!(">\n{legend}\n</text>")).count(), 1, "{name}");
+        assert_eq!(
+            svg.matches(&format!(">\n{legend}\n</text>")).count(),
+            1,
+            "{name}"
+        );
     }
 }
 
@@ -146,8 +164,14 @@ fn bad_periods_sizes_and_directories_are_refused_at_their_key() {
         (params(dir.path(), 1e308, 10), "every_s"),
         (params(dir.path(), 0.01, MAX_SAMPLES + 1), "max_samples"),
         (params(&dir.write("file", "x"), 0.01, 10), "dir"),
-        (with_axes(dir.path(), |a| a.motor_nm = Some([1.0, 1.0])), "axes.motor_nm"),
-        (with_axes(dir.path(), |a| a.features = Some([0.0, f64::NAN])), "axes.features"),
+        (
+            with_axes(dir.path(), |a| a.motor_nm = Some([1.0, 1.0])),
+            "axes.motor_nm",
+        ),
+        (
+            with_axes(dir.path(), |a| a.features = Some([0.0, f64::NAN])),
+            "axes.features",
+        ),
         (
             with_axes(dir.path(), |a| {
                 a.hand_m = Some([[0.0, 1.0], [2.0, -2.0], [0.0, 1.0]])

@@ -6,7 +6,9 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 
-use crate::shared::figure::{self, time_range, value_range, with_legend_below, Area, DrawResult};
+use crate::shared::figure::{
+    self, time_range, value_range, with_legend_below, Area, DrawResult, PALETTE,
+};
 
 /// One recorded instant: time (s), segment, and up to three series of five angles (rad).
 #[derive(Clone, Copy, Debug)]
@@ -16,11 +18,7 @@ pub struct Sample {
     pub series: [[f64; 5]; 3],
 }
 
-const STYLES: [(RGBColor, u32); 3] = [
-    (RGBColor(0, 0, 0), 2),
-    (RGBColor(214, 39, 40), 2),
-    (RGBColor(31, 119, 180), 2),
-];
+const STYLES: [(RGBColor, u32); 3] = [(BLACK, 2), (PALETTE[3], 2), (PALETTE[0], 2)];
 
 /// The SVG of `samples` (one segment's), `labels` naming the series drawn, under the heading
 /// `title`, with `caption` as its `<title>`: one legend below the five panels.

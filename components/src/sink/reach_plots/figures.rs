@@ -64,7 +64,12 @@ const GREEN: RGBColor = RGBColor(0, 150, 70);
 
 /// A curve of a figure: its legend, its name in the CSV, its colour, and which point of a sample it
 /// draws.
-type Series = (&'static str, &'static str, RGBColor, fn(&PathSample) -> Option<P2>);
+type Series = (
+    &'static str,
+    &'static str,
+    RGBColor,
+    fn(&PathSample) -> Option<P2>,
+);
 
 const TRUTH: Series = ("true", "true", BLACK, |s| Some(s.truth));
 
@@ -76,12 +81,9 @@ fn estimates(mine: &[&PathSample]) -> Vec<Series> {
         ("corrected", "corrected", BLUE, |s| Some(s.corrected)),
     ];
     if mine.iter().any(|s| s.true_line.is_some()) {
-        e.push((
-            "corrected, true line",
-            "corrected_true_line",
-            GREEN,
-            |s| s.true_line,
-        ));
+        e.push(("corrected, true line", "corrected_true_line", GREEN, |s| {
+            s.true_line
+        }));
     }
     e
 }
@@ -109,7 +111,11 @@ fn of_panel<'s>(mine: &[&'s PathSample], speed: u32) -> Vec<&'s PathSample> {
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// A panel's area under its title "`T<target>`, `<speed>`".
-fn titled<'b>(panel: &Area<'b>, target: u32, speed: u32) -> Result<Area<'b>, Box<dyn std::error::Error>> {
+fn titled<'b>(
+    panel: &Area<'b>,
+    target: u32,
+    speed: u32,
+) -> Result<Area<'b>, Box<dyn std::error::Error>> {
     Ok(panel.titled(
         &format!("T{target}, {}", speed_name(speed)),
         ("sans-serif", 18),
@@ -209,39 +215,48 @@ pub fn draw_paths(
             start[1] + line_length * l.theta_rad.sin(),
         ]
     };
-    let tl = if series.len() > 3 { ", corrected with the true line" } else { "" };
+    let tl = if series.len() > 3 {
+        ", corrected with the true line"
+    } else {
+        ""
+    };
     let caption = format!(
         "Fig. 5, target T{target}: the true hand path and its estimates (ARMAX only, \
          corrected{tl}) in the tracker's x–y plane, m, on equal x and y scales shared by the \
          speed panels, with the motion-law line (grey) at every tracker sample; data in the CSV \
          of the same name"
     );
-    let text = svg((width, figure_height(width, plot_h, &legend)), &caption, |root| {
-        let panels = with_legend_below(root, &legend)?;
-        for (speed, panel) in (1..=speeds).zip(panels.split_evenly((1, speeds as usize)).iter()) {
-            let here = of_panel(&mine, speed);
-            if here.is_empty() {
-                continue;
+    let text = svg(
+        (width, figure_height(width, plot_h, &legend)),
+        &caption,
+        |root| {
+            let panels = with_legend_below(root, &legend)?;
+            for (speed, panel) in (1..=speeds).zip(panels.split_evenly((1, speeds as usize)).iter())
+            {
+                let here = of_panel(&mine, speed);
+                if here.is_empty() {
+                    continue;
+                }
+                let area = titled(panel, target, speed)?;
+                let plot = plot_size(area.dim_in_pixel(), MARGIN, X_LABEL, Y_LABEL);
+                let ranges = equal_aspect(x.clone(), y.clone(), plot);
+                let mut chart = panel_chart(&area, ranges, ("x (m)", "y (m)"))?;
+                for l in lines.iter().filter(|l| l.speed == speed) {
+                    let end = end_of(l);
+                    chart.draw_series(LineSeries::new(
+                        [(start[0], start[1]), (end[0], end[1])],
+                        GREY.stroke_width(1),
+                    ))?;
+                }
+                let curves = series.iter().map(|(_, _, colour, pick)| {
+                    let points = here.iter().filter_map(|s| pick(s)).map(|p| (p[0], p[1]));
+                    (*colour, points.collect())
+                });
+                draw_curves(&mut chart, curves)?;
             }
-            let area = titled(panel, target, speed)?;
-            let plot = plot_size(area.dim_in_pixel(), MARGIN, X_LABEL, Y_LABEL);
-            let ranges = equal_aspect(x.clone(), y.clone(), plot);
-            let mut chart = panel_chart(&area, ranges, ("x (m)", "y (m)"))?;
-            for l in lines.iter().filter(|l| l.speed == speed) {
-                let end = end_of(l);
-                chart.draw_series(LineSeries::new(
-                    [(start[0], start[1]), (end[0], end[1])],
-                    GREY.stroke_width(1),
-                ))?;
-            }
-            let curves = series.iter().map(|(_, _, colour, pick)| {
-                let points = here.iter().filter_map(|s| pick(s)).map(|p| (p[0], p[1]));
-                (*colour, points.collect())
-            });
-            draw_curves(&mut chart, curves)?;
-        }
-        Ok(())
-    })?;
+            Ok(())
+        },
+    )?;
     let mut csv = Csv::new(["speed", "series", "t_s", "x_m", "y_m"]);
     for speed in 1..=speeds {
         let name = speed_name(speed);
@@ -273,7 +288,11 @@ pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResu
     };
     let e1 = mine
         .iter()
-        .flat_map(|s| series.iter().filter_map(|(_, _, _, pick)| error_mm(s, *pick)))
+        .flat_map(|s| {
+            series
+                .iter()
+                .filter_map(|(_, _, _, pick)| error_mm(s, *pick))
+        })
         .filter(|e| e.is_finite())
         .fold(0.0, f64::max)
         .max(1.0);
@@ -283,28 +302,35 @@ pub fn draw_errors(path: &Path, target: u32, samples: &[PathSample]) -> DrawResu
          over the time in the reach, s, with and without the correction, one panel per speed on \
          a shared error axis; data in the CSV of the same name"
     );
-    let text = svg((width, figure_height(width, 220, &legend)), &caption, |root| {
-        let panels = with_legend_below(root, &legend)?;
-        for (speed, panel) in (1..=speeds).zip(panels.split_evenly((1, speeds as usize)).iter()) {
-            let here = of_panel(&mine, speed);
-            if here.is_empty() {
-                continue;
+    let text = svg(
+        (width, figure_height(width, 220, &legend)),
+        &caption,
+        |root| {
+            let panels = with_legend_below(root, &legend)?;
+            for (speed, panel) in (1..=speeds).zip(panels.split_evenly((1, speeds as usize)).iter())
+            {
+                let here = of_panel(&mine, speed);
+                if here.is_empty() {
+                    continue;
+                }
+                let t1 = here.iter().map(|s| s.t).fold(0.0, f64::max).max(0.1);
+                let area = titled(panel, target, speed)?;
+                let mut chart = panel_chart(
+                    &area,
+                    (0.0..t1, 0.0..1.1 * e1),
+                    ("time in the reach (s)", "distance error (mm)"),
+                )?;
+                let curves = series.iter().map(|(_, _, colour, pick)| {
+                    let points = here
+                        .iter()
+                        .filter_map(|s| error_mm(s, *pick).map(|e| (s.t, e)));
+                    (*colour, points.collect())
+                });
+                draw_curves(&mut chart, curves)?;
             }
-            let t1 = here.iter().map(|s| s.t).fold(0.0, f64::max).max(0.1);
-            let area = titled(panel, target, speed)?;
-            let mut chart = panel_chart(
-                &area,
-                (0.0..t1, 0.0..1.1 * e1),
-                ("time in the reach (s)", "distance error (mm)"),
-            )?;
-            let curves = series.iter().map(|(_, _, colour, pick)| {
-                let points = here.iter().filter_map(|s| error_mm(s, *pick).map(|e| (s.t, e)));
-                (*colour, points.collect())
-            });
-            draw_curves(&mut chart, curves)?;
-        }
-        Ok(())
-    })?;
+            Ok(())
+        },
+    )?;
     let mut csv = Csv::new(["speed", "series", "t_s", "error_mm"]);
     for speed in 1..=speeds {
         for (_, id, _, pick) in &series {
