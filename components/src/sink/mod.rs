@@ -2,6 +2,7 @@
 
 pub mod clik_scorer;
 pub mod csv_recorder;
+pub mod record;
 pub mod emg_report;
 pub mod exo_comparison;
 pub mod exo_plots;
@@ -9,5 +10,4 @@ pub mod exo_scorer;
 pub mod joint_profiles;
 pub mod reach_plots;
 pub mod reach_scorer;
-pub mod record;
 pub mod robot_scorer;

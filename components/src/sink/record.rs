@@ -288,9 +288,7 @@ mod tests {
         h.finish().unwrap();
 
         let rec = Recording::read(&dir.path().join("out/r.mcap"), None).unwrap();
-        let port = rec
-            .port("rec", "x")
-            .expect("named after the recorder when built alone");
+        let port = rec.port("rec", "x").expect("named after the recorder when built alone");
         // Ticks at 0, 0.1 … 0.9 s: the samples stamped up to 0.9 s, all of them.
         assert_eq!(port.len(), 901);
         for k in 0..901 {
