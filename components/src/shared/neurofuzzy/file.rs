@@ -60,6 +60,9 @@ pub struct FitSummary {
     pub best_epoch_per_joint: Vec<usize>,
     /// ρ of the penalty ρ·mean(τ_i²)·Σ(v − 1)² per joint.
     pub regularization: f64,
+    /// Wall-clock time of the training, s: printed on the terminal, never written (a regenerated
+    /// model file must not differ by its timing); files that still carry it load.
+    #[serde(default, skip_serializing)]
     pub elapsed_s: f64,
     pub fixed_estimation_rms_nm: f64,
     pub modified_estimation_rms_nm: f64,
@@ -295,6 +298,44 @@ mod tests {
         let m = model();
         let back = NeuroFuzzyModel::parse(&m.to_toml(), Path::new("m.toml")).unwrap();
         assert_eq!(back, m);
+    }
+
+    /// A regenerated model file does not differ by how long its training took.
+    #[test]
+    fn the_fit_summary_is_written_without_its_wall_clock_time() {
+        let fit = FitSummary {
+            source: "calibration.csv".into(),
+            sample_rate_hz: 100.0,
+            estimation_samples: 30,
+            validation_samples: 10,
+            epochs: 5,
+            best_epoch_per_joint: vec![5, 4],
+            regularization: 1e-4,
+            elapsed_s: 10.5,
+            fixed_estimation_rms_nm: 1.0,
+            modified_estimation_rms_nm: 0.5,
+            fixed_validation_rms_nm: 1.1,
+            modified_validation_rms_nm: 0.6,
+            fixed_validation_rms_per_joint_nm: vec![1.1, 1.0],
+            modified_validation_rms_per_joint_nm: vec![0.6, 0.5],
+        };
+        let m = NeuroFuzzyModel {
+            fit: Some(fit.clone()),
+            ..model()
+        };
+        let text = m.to_toml();
+        assert!(
+            text.contains("epochs = 5") && !text.contains("elapsed"),
+            "{text}"
+        );
+        let back = NeuroFuzzyModel::parse(&text, Path::new("m.toml")).unwrap();
+        assert_eq!(
+            back.fit,
+            Some(FitSummary {
+                elapsed_s: 0.0,
+                ..fit
+            })
+        );
     }
 
     #[test]
