@@ -280,6 +280,30 @@ fn thread_groups_give_the_same_bits_as_one_thread_in_sim_time() {
 }
 
 #[test]
+fn a_kind_that_asks_for_its_own_thread_gets_one_unless_the_graph_names_a_group() {
+    let text = |group: &str| {
+        format!(
+            "[graph]\nname = \"aloof\"\nduration = \"10 ms\"\n\n[components.a]\nkind = \"test.aloof\"\n\
+             rate = \"1 kHz\"\n{group}\n\n[components.b]\nkind = \"test.aloof\"\nrate = \"1 kHz\"\n\n\
+             [components.p]\nkind = \"test.pass\"\nrate = \"1 kHz\"\ninputs.in = \"a.out\"\n"
+        )
+    };
+    let reg = support::registry();
+    let groups = |text: &str| {
+        let g = load_str(text, Path::new("t.toml"), &reg).unwrap();
+        let plan = Plan::from_graph(&g).unwrap();
+        let names: Vec<Option<String>> = plan.groups.iter().map(|g| g.name.clone()).collect();
+        names
+    };
+    let own = |s: &str| Some(s.to_string());
+    assert_eq!(groups(&text("")), [None, own("own:a"), own("own:b")]);
+    assert_eq!(
+        groups(&text("group = \"robot\"")),
+        [None, own("robot"), own("own:b")]
+    );
+}
+
+#[test]
 fn wall_clock_runs_in_real_time_and_reports_lateness() {
     let rt = runtime(CHAIN);
     let report = rt

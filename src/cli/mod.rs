@@ -161,7 +161,11 @@ pub fn load_graph(
         .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// The registry `myoflow` works with: every built-in kind.
+/// The registry `myoflow` works with: every built-in kind, and `python.component` (which, in a build
+/// without the `python` feature, refuses saying how to get it).
 pub fn registry() -> myoflow_engine::Registry {
-    myoflow_components::builtin_registry()
+    let mut registry = myoflow_components::builtin_registry();
+    myoflow_components_python::register(&mut registry)
+        .expect("`python.component` is a valid kind name that no built-in kind has");
+    registry
 }

@@ -106,6 +106,11 @@ pub trait ComponentKind: Component + Sized {
     const KIND: &'static str;
     /// One line saying what the component computes.
     const DOC: &'static str;
+    /// Whether a component of this kind that the graph gives no `group` runs on a scheduler thread
+    /// of its own (group `own:<id>`) instead of the main one: for kinds whose step may hold a lock
+    /// shared with other code (an embedded interpreter's) and so must not share a thread with a fast
+    /// loop. A `group` written in the graph always wins.
+    const OWN_THREAD: bool = false;
     /// Checks the params, which the component's rate and folder may enter into, and declares the
     /// ports. Runs once, when the graph is loaded; a param it refuses is reported at its key in the
     /// graph file ([`BuildError::param`] with the param's dotted path, `tracker.rate_hz`).

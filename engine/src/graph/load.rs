@@ -206,13 +206,14 @@ impl Loader<'_> {
         let at = self.at(id.span());
         let id = id.into_inner();
         let rate = self.rate(&id, &comp.rate);
-        let kind = self.kind(&id, &comp.kind);
-        let declared = self.declare(&id, &at, &kind?, rate?, comp.params)?;
+        let kind = self.kind(&id, &comp.kind)?;
+        let declared = self.declare(&id, &at, &kind, rate?, comp.params)?;
+        let group = comp.group.map(Spanned::into_inner);
         let decl = ComponentDecl {
             kind: comp.kind.into_inner(),
             rate: rate?,
             declared,
-            group: comp.group.map(Spanned::into_inner),
+            group: group.or_else(|| kind.own_thread.then(|| own_group(&id))),
             host: comp.host.map(Spanned::into_inner),
             doc: comp.doc,
             at,
@@ -335,4 +336,11 @@ impl Loader<'_> {
             _ => false,
         })
     }
+}
+
+/// The group of a component whose kind asks for a thread of its own ([`KindEntry::own_thread`]) and
+/// that the graph puts in no group: `own:<id>`, which no other component shares unless a graph names
+/// it on purpose.
+pub(crate) fn own_group(id: &str) -> String {
+    format!("own:{id}")
 }

@@ -108,6 +108,8 @@ pub struct KindEntry {
     pub params_schema: serde_json::Value,
     /// Where the kind came from, for messages ("built-in", a plugin path).
     pub origin: String,
+    /// [`ComponentKind::OWN_THREAD`]: an ungrouped component of this kind gets a thread of its own.
+    pub own_thread: bool,
     declare: DeclareFn,
     build: BuildFn,
     /// Keeps whatever the kind's code lives in (a plugin library) loaded while this entry or anything
@@ -135,6 +137,7 @@ impl KindEntry {
             doc: K::DOC.to_string(),
             params_schema: serde_json::to_value(&schema).unwrap_or_default(),
             origin,
+            own_thread: K::OWN_THREAD,
             declare: declare_of::<K>,
             build: build_of::<K>,
             keep_alive,

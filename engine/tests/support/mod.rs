@@ -299,6 +299,7 @@ pub fn registry() -> Registry {
     r.register::<NanEveryThird>().unwrap();
     r.register::<Panicky>().unwrap();
     r.register::<StopProbe>().unwrap();
+    r.register::<Aloof>().unwrap();
     r
 }
 
@@ -352,5 +353,27 @@ impl ComponentKind for StopProbe {
             probe: p.probe.clone(),
             ticks: 0,
         })
+    }
+}
+
+/// `test.aloof`: a ramp whose kind asks for a thread of its own (`OWN_THREAD`), as an embedded
+/// interpreter's does.
+pub struct Aloof(Ramp);
+impl Component for Aloof {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        self.0.step(ctx)
+    }
+}
+impl ComponentKind for Aloof {
+    type Params = NoParams;
+    type Ports = Output;
+    const KIND: &'static str = "test.aloof";
+    const DOC: &'static str = "A ramp on a thread of its own.";
+    const OWN_THREAD: bool = true;
+    fn declare(_: &NoParams, cx: &mut DeclareContext<'_>) -> Result<Output, BuildError> {
+        Ok(cx.output("out", 1, "t"))
+    }
+    fn build(_: &NoParams, out: Output, _: &BuildEnv) -> Result<Self, BuildError> {
+        Ok(Aloof(Ramp { out, offset: 0.0 }))
     }
 }
