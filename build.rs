@@ -1,12 +1,10 @@
-//! With the `python` feature: `myoflow` (and the test binaries) find the `libpython` that pyo3 linked
-//! through a run path, so they start without `LD_LIBRARY_PATH`.
+//! With the `python` feature: `myoflow` and the test binaries find the `libpython` that pyo3 linked
+//! through a run path (the folder `myoflow-components-python`'s build script found), so they start
+//! without `LD_LIBRARY_PATH`.
 
 fn main() {
-    #[cfg(feature = "python")]
-    {
-        let config = pyo3_build_config::get();
-        if let Some(dir) = &config.lib_dir {
-            println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}");
-        }
+    println!("cargo:rerun-if-env-changed=DEP_MYOFLOW_PYTHON_LIBDIR");
+    if let Ok(dir) = std::env::var("DEP_MYOFLOW_PYTHON_LIBDIR") {
+        println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}");
     }
 }

@@ -1,14 +1,14 @@
-//! With the `python` feature: this crate's own test and bench binaries find the `libpython` that pyo3
-//! links through a run path, so they start without `LD_LIBRARY_PATH` (the `myoflow` binary gets the
-//! same from the root package's build script).
+//! With the `python` feature: the binaries linking this crate find the `libpython` pyo3 linked through
+//! a run path, so they start without `LD_LIBRARY_PATH` — this crate's own test binaries directly, the
+//! `myoflow` binary through the folder handed to its build script (`links` metadata `LIBDIR`).
 
 fn main() {
     #[cfg(feature = "python")]
     {
         let config = pyo3_build_config::get();
-        if let Some(dir) = &config.lib_dir {
-            println!("cargo:rustc-link-arg-tests=-Wl,-rpath,{dir}");
-            println!("cargo:rustc-link-arg-benches=-Wl,-rpath,{dir}");
+        if let Some(dir) = config.lib_dir() {
+            println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}");
+            println!("cargo:LIBDIR={dir}");
         }
     }
 }

@@ -6,7 +6,8 @@ sample per tick with `scipy.signal.sosfilt`, whose state (`zi`) is kept across s
 (zero state, like `sosfilt` without `zi`).
 
 Params (the graph's `params.params`): `order`, `cutoff_hz`, `btype` ("low" or "high", default low),
-`channels` (default 1), `unit` (of `in`, default none).
+`channels` (default 1), `unit` (of `in`, default none), `names` (one per channel, for recordings and
+tools; default none).
 """
 
 import numpy as np
@@ -17,10 +18,10 @@ class Envelope:
     @staticmethod
     def ports(params, rate_hz):
         n = int(params.get("channels", 1))
-        return {
-            "inputs": {"in": {"width": n, "doc": "rectified EMG"}},
-            "outputs": {"out": {"width": n, "unit": params.get("unit", ""), "doc": "envelope"}},
-        }
+        out = {"width": n, "unit": params.get("unit", ""), "doc": "envelope, unit of `in`"}
+        if "names" in params:
+            out["channels"] = list(params["names"])
+        return {"inputs": {"in": {"width": n, "doc": "rectified EMG"}}, "outputs": {"out": out}}
 
     def __init__(self, params, rate_hz):
         order, cutoff_hz = int(params["order"]), float(params["cutoff_hz"])

@@ -90,13 +90,18 @@ def test_subscribe_yields_numpy_samples_with_their_stamps(running):
         t, values = sub.take(40)
     assert values.shape == (40, 2), f"{len(t)} samples; errors {sub.errors}"
     assert sub.errors == []
-    # Every sample is the Python component's: twice the ramp at its own stamp, both channels.
-    assert np.array_equal(values[:, 0], 2 * t)
-    assert np.array_equal(values[:, 1], 2 * t)
     # Stamps on the 200 Hz grid, in order, none missing while subscribed.
     ticks = np.rint(t * 200).astype(int)
     assert np.allclose(t * 200, ticks, atol=1e-6)
     assert np.array_equal(np.diff(ticks), np.ones(39, dtype=int))
+    # Every sample is the Python component's: twice a ramp sample (value = its graph time), the
+    # same on both channels. On its own thread in wall clock it reads the newest ramp sample the
+    # main thread has published by its tick: this tick's or an earlier one, never a later one.
+    assert np.array_equal(values[:, 0], values[:, 1])
+    ramp_ticks = values[:, 0] / 2 * 200
+    assert np.allclose(ramp_ticks, np.rint(ramp_ticks), atol=1e-6)
+    assert np.all(np.rint(ramp_ticks) <= ticks)
+    assert np.all(np.diff(ramp_ticks) >= 0)
 
 
 def test_a_key_expression_subscribes_to_every_topic_of_the_graph(running):

@@ -26,8 +26,9 @@ def test_every_recorded_port_is_read_with_its_description(recording):
     py = recording["/envelope_py/out"]
     assert (py.component, py.kind, py.port, py.elem, py.width, py.rate_hz) == (
         "envelope_py", "python.component", "out", "f64", 8, 200.0)
-    assert py.unit == "counts"  # declared by the Python class's ports
-    assert recording["/myo/emg"].names == [f"ch{i}" for i in range(1, 9)]
+    # Declared by the Python class's ports; the replayed EMG names none.
+    assert (py.unit, py.names) == ("counts", [f"ch{i}" for i in range(1, 9)])
+    assert recording["/myo/emg"].names == []
 
 
 def test_samples_come_with_their_stamps_in_order(recording):
@@ -50,13 +51,13 @@ def test_the_recorded_python_envelope_is_the_rust_one_to_1e_12(recording):
 def test_a_channel_becomes_a_dataframe_indexed_by_time(recording):
     import pandas  # noqa: F401  (a test dependency: fails, not skips, when missing)
 
-    frame = recording["/myo/emg"].to_pandas()
+    frame = recording["/envelope_py/out"].to_pandas()
     assert list(frame.columns) == [f"ch{i}" for i in range(1, 9)]
     assert frame.index.name == "t_s" and frame.index[1] == 0.005
-    assert frame.attrs["topic"] == "/myo/emg"
-    unnamed = recording["/envelope_py/out"].to_pandas()
-    assert list(unnamed.columns) == [f"out[{i}]" for i in range(8)]
-    assert unnamed.attrs["unit"] == "counts"
+    assert frame.attrs == {"topic": "/envelope_py/out", "unit": "counts", "rate_hz": 200.0}
+    assert np.array_equal(frame.to_numpy(), recording["/envelope_py/out"].values)
+    unnamed = recording["/myo/emg"].to_pandas()
+    assert list(unnamed.columns) == [f"emg[{i}]" for i in range(8)]
 
 
 def test_only_the_topics_asked_for_are_read(recording, myoflow_bin):

@@ -5,6 +5,7 @@ tick."""
 
 import importlib.util
 import inspect
+import itertools
 import json
 import os
 import sys
@@ -64,9 +65,15 @@ def require_numpy():
         raise ImportError(f"python.component needs numpy, which {where} does not have: {e}") from None
 
 
+_loads = itertools.count(1)
+
+
 def load_class(path, class_name, module_name):
-    """Runs the file as module `module_name` (its folder importable, for its siblings) and returns
-    `(class, [])`, or `(None, classes the file defines)` when it has no class of that name."""
+    """Runs the file as module `module_name` (`_2`, `_3` … added when a module of that name is
+    loaded already; its folder importable, for its siblings) and returns `(class, [])`, or
+    `(None, classes the file defines)` when it has no class of that name."""
+    while module_name in sys.modules:
+        module_name = f"{module_name.rsplit('__', 1)[0]}__{next(_loads)}"
     folder = os.path.dirname(os.path.abspath(path))
     if folder not in sys.path:
         sys.path.insert(0, folder)
@@ -141,8 +148,10 @@ def make(cls, params_json, rate_hz, inputs, outputs):
     return (instance, step, *hooks, types.MappingProxyType(inputs), types.MappingProxyType(outputs))
 
 
-def format_error(error):
-    """The traceback of `error`, without this file's frames."""
+def format_error(error, tb=None):
+    """The traceback of `error` (or `tb`, the one Rust kept beside it), without this file's frames."""
+    if tb is not None:
+        error = error.with_traceback(tb)
     te = traceback.TracebackException.from_exception(error)
     te.stack = traceback.StackSummary.from_list(
         [frame for frame in te.stack if frame.filename != __file__])

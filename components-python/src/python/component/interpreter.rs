@@ -48,7 +48,7 @@ fn started() -> &'static Result<Py<PyModule>, String> {
                     let venv: Option<String> = venv.extract().unwrap_or(None);
                     tracing::info!(
                         virtual_env = venv.as_deref().unwrap_or("(none)"),
-                        version = %py.version(),
+                        version = Python::version_str(),
                         "embedded Python started"
                     );
                     Ok(module.unbind())
@@ -62,7 +62,7 @@ fn started() -> &'static Result<Py<PyModule>, String> {
 /// The traceback of `error` (myoflow's own frames left out), as Python prints it.
 pub fn traceback(py: Python<'_>, error: &PyErr) -> String {
     let formatted = bootstrap(py).and_then(|b| {
-        b.call_method1("format_error", (error.value(py),))
+        b.call_method1("format_error", (error.value(py), error.traceback(py)))
             .and_then(|s| s.extract::<String>())
             .map_err(|e| PythonError::Interpreter(e.to_string()))
     });

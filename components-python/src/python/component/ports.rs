@@ -130,9 +130,14 @@ fn parse<T: serde::de::DeserializeOwned>(
     value: serde_json::Value,
 ) -> Result<T, String> {
     serde_path_to_error::deserialize(value).map_err(|e| {
-        let at = e.path().to_string();
-        let at = if at == "." { String::new() } else { format!(" `{at}`") };
-        format!("{role} `{name}`{at}: {}", e.into_inner())
+        let (path, message) = (e.path().to_string(), e.into_inner().to_string());
+        // The path is worth saying only when the message does not name the field already.
+        let at = if path == "." || message.contains(&format!("`{path}`")) {
+            String::new()
+        } else {
+            format!(" `{path}`")
+        };
+        format!("{role} `{name}`{at}: {message}")
     })
 }
 
