@@ -137,8 +137,7 @@ fn load(p: &PythonParams, cx: &mut DeclareContext<'_>) -> Result<PythonPorts, Py
             });
         }
         let declared = boot.call_method1("declare", (&class, params, cx.rate().as_hz_f64()));
-        let (json, file, line): (String, String, usize) = match declared.and_then(|r| r.extract())
-        {
+        let (json, file, line): (String, String, usize) = match declared.and_then(|r| r.extract()) {
             Ok(v) => v,
             Err(e) => return Err(class_error(py, &boot, &class, "ports", &p.class, e)),
         };
@@ -168,16 +167,32 @@ fn instantiate(
     Python::attach(|py| {
         let boot = interpreter::bootstrap(py)?;
         let during = format!("building `{}` (its `__init__`)", ports.label);
-        let (arrays, inputs, outputs) =
-            PortArrays::new(py, &ports.handles).map_err(|e| interpreter::raised(py, &during, &e))?;
+        let (arrays, inputs, outputs) = PortArrays::new(py, &ports.handles)
+            .map_err(|e| interpreter::raised(py, &during, &e))?;
         let class = ports.class.bind(py);
         let made = boot
             .call_method1("make", (class, params, rate_hz, inputs, outputs))
-            .and_then(|r| r.extract::<(Py<PyAny>, Py<PyAny>, Option<Py<PyAny>>, Option<Py<PyAny>>, Py<PyAny>, Py<PyAny>)>());
+            .and_then(|r| {
+                r.extract::<(
+                    Py<PyAny>,
+                    Py<PyAny>,
+                    Option<Py<PyAny>>,
+                    Option<Py<PyAny>>,
+                    Py<PyAny>,
+                    Py<PyAny>,
+                )>()
+            });
         let (instance, step, start, stop, in_view, out_view) = match made {
             Ok(v) => v,
             Err(e) if is_ports_error(py, &boot, &e) => {
-                return Err(class_error(py, &boot, class.as_unbound(), "step", &p.class, e))
+                return Err(class_error(
+                    py,
+                    &boot,
+                    class.as_unbound(),
+                    "step",
+                    &p.class,
+                    e,
+                ))
             }
             Err(e) => return Err(interpreter::raised(py, during, &e)),
         };

@@ -105,7 +105,12 @@ class EveryOther:
         return self.calls % 2 == 1
 "#;
     let dir = scratch("every_other", "every_other.py", code);
-    let mut h = harness_in(&dir, "file = \"every_other.py\"\nclass = \"EveryOther\"", 10).unwrap();
+    let mut h = harness_in(
+        &dir,
+        "file = \"every_other.py\"\nclass = \"EveryOther\"",
+        10,
+    )
+    .unwrap();
     let rate = Rate::hz(10).unwrap();
     h.feed("x", rate.tick_time(2), &[1.0]).unwrap();
     h.run_ticks(6).unwrap();
@@ -153,8 +158,14 @@ fn an_exception_in_step_is_the_components_error_with_the_python_traceback() {
         err.contains(&format!("File \"{}\", line 6, in step", file.display())),
         "{err}"
     );
-    assert!(err.ends_with("ZeroDivisionError: division by zero"), "{err}");
-    assert!(!err.contains("myoflow python.component"), "no frames of myoflow's own: {err}");
+    assert!(
+        err.ends_with("ZeroDivisionError: division by zero"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("myoflow python.component"),
+        "no frames of myoflow's own: {err}"
+    );
 }
 
 #[test]
@@ -170,7 +181,9 @@ fn an_exception_in_init_refuses_the_component_with_the_traceback() {
     .unwrap()
     .to_string();
     assert!(
-        err.starts_with("Python raised while building `Picky (picky.py)` (its `__init__`):\nTraceback"),
+        err.starts_with(
+            "Python raised while building `Picky (picky.py)` (its `__init__`):\nTraceback"
+        ),
         "{err}"
     );
     assert!(err.contains("line 4, in __init__"), "{err}");

@@ -1,7 +1,7 @@
 //! What a `python.component` step costs, and the share of a core it takes, at 1 kHz and 2 kHz:
 //!
 //!     source target/pyenv/bin/activate   # numpy and scipy (`.ci/run` makes this environment)
-//!     cargo bench --features python --bench python_overhead
+//!     cargo bench -p myoflow-components-python --features python --bench python_overhead
 //!
 //! Each case is a real wall-clock run (4 s): a `source.signal` sine of C channels on the main scheduler
 //! thread feeding both a Python component (on its own thread, as by default) and, beside it, the
