@@ -3,19 +3,22 @@
 //!     source target/pyenv/bin/activate   # numpy and scipy (`.ci/run` makes this environment)
 //!     cargo bench -p myoflow-components-python --features python --bench python_overhead
 //!
-//! Each case is a real wall-clock run (4 s): a `source.signal` sine of C channels on the main scheduler
-//! thread feeding both a Python component (on its own thread, as by default) and, beside it, the
-//! built-in `math.gain` of the same width. The engine times every step; the table gives the Python
-//! step's median, p99 and mean (everything `step` costs: taking the GIL, copying the inputs into the
-//! numpy arrays, the call, copying the outputs back), the share of one core that is (mean × rate), the
-//! overruns among its steps and the p99 lateness of both components' ticks (the Rust one shows whether
-//! the Python thread held the main thread up). Cases: an empty `step` (1 channel in and out, `pass`);
+//! Each case is a graph of 4 s: a `source.signal` sine of C channels on the main scheduler thread
+//! feeding both a Python component (on its own thread, as by default) and, beside it, the built-in
+//! `math.gain` of the same width. It runs twice. In sim clock (as fast as it goes; the engine times every
+//! 8th step) the table gives the Python step's median, p99 and mean — everything `step` costs: taking
+//! the GIL, copying the inputs into the numpy arrays, the call, copying the outputs back — the share of
+//! one core that is at the rate (p50 × rate: an unloaded core; mean × rate: this run's, preemptions
+//! included), and `math.gain`'s mean for scale. In wall clock (real
+//! time, every step timed) it gives the Python component's overruns (steps that ended after the next
+//! tick was due) and the p99 lateness of both components' ticks: on a loaded machine these show the
+//! machine as much as Python. Cases: an empty `step` (1 channel in and out, `pass`);
 //! 16 channels through numpy (`np.multiply(x, k, out=y)`); 16 channels through scipy's `sosfilt` with
 //! its state kept (a 2nd-order Butterworth low-pass: the graphs/python/envelope.py design).
 
 use std::path::{Path, PathBuf};
 
-use myoflow_engine::{load_str, ClockMode, Plan, RunOptions, Runtime, Span};
+use myoflow_engine::{load_str, ClockMode, Plan, RunOptions, RunReport, Runtime, Span};
 
 const SECONDS: u64 = 4;
 
@@ -112,12 +115,20 @@ fn dir() -> PathBuf {
     dir
 }
 
+fn run(rt: Runtime, clock: ClockMode) -> RunReport {
+    rt.run(RunOptions {
+        clock,
+        duration: Some(Span::from_secs(SECONDS)),
+    })
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
 fn main() {
     let dir = dir();
     let mut registry = myoflow_components::builtin_registry();
     myoflow_components_python::register(&mut registry).expect("register python.component");
     println!(
-        "| case | rate | Python step p50 / p99 / mean (µs) | share of a core | overruns | late p99 Python / Rust (µs) |"
+        "| case | rate | Python step p50 / p99 / mean (µs) | share of a core at p50 / mean | `math.gain` mean (µs) | wall clock: Python overruns, late p99 Python / Rust (µs) |"
     );
     println!("|---|---|---|---|---|---|");
     for case in CASES {
@@ -126,28 +137,33 @@ fn main() {
             let graph = load_str(&text, &dir.join("bench.toml"), &registry)
                 .unwrap_or_else(|e| panic!("{e}"));
             let plan = Plan::from_graph(&graph).expect("plan");
-            let rt = Runtime::build(&graph, &plan, None).unwrap_or_else(|e| panic!("{e}"));
-            let report = rt
-                .run(RunOptions {
-                    clock: ClockMode::Wall,
-                    duration: Some(Span::from_secs(SECONDS)),
-                })
-                .unwrap_or_else(|e| panic!("{e}"));
-            let of = |id: &str| report.components.iter().find(|c| c.id == id).expect(id);
-            let (py, rust) = (of("py"), of("rust"));
+            let build = || Runtime::build(&graph, &plan, None).unwrap_or_else(|e| panic!("{e}"));
+            let sim = run(build(), ClockMode::Sim);
+            let wall = run(build(), ClockMode::Wall);
+            let of = |r: &RunReport, id: &str| {
+                r.components
+                    .iter()
+                    .find(|c| c.id == id)
+                    .expect(id)
+                    .clone()
+            };
+            let (py, rust) = (of(&sim, "py"), of(&sim, "rust"));
+            let (wall_py, wall_rust) = (of(&wall, "py"), of(&wall, "rust"));
             let us = |ns: f64| ns / 1000.0;
             println!(
-                "| {} | {} kHz | {:.1} / {:.1} / {:.1} | {:.1} % | {} of {} | {:.0} / {:.0} |",
+                "| {} | {} kHz | {:.1} / {:.1} / {:.1} | {:.1} % / {:.1} % | {:.2} | {} of {}, {:.0} / {:.0} |",
                 case.name,
                 rate_hz / 1000,
                 us(py.step_ns.p50 as f64),
                 us(py.step_ns.p99 as f64),
                 us(py.step_ns.mean),
+                100.0 * py.step_ns.p50 as f64 * 1e-9 * rate_hz as f64,
                 100.0 * py.step_ns.mean * 1e-9 * rate_hz as f64,
-                py.overruns,
-                py.steps,
-                us(py.lateness_ns.p99 as f64),
-                us(rust.lateness_ns.p99 as f64),
+                us(rust.step_ns.mean),
+                wall_py.overruns,
+                wall_py.steps,
+                us(wall_py.lateness_ns.p99 as f64),
+                us(wall_rust.lateness_ns.p99 as f64),
             );
         }
     }
