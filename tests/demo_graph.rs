@@ -48,8 +48,12 @@ fn every_example_graph_validates() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let text = std::fs::read_to_string(&path).unwrap();
-            // Graphs that load plugins or span hosts are validated by their own tests.
-            if text.contains("[plugins]") || text.contains("[hosts") {
+            // Graphs that load plugins, span hosts or run Python (which needs the `python` build) are
+            // validated by their own tests.
+            if text.contains("[plugins]")
+                || text.contains("[hosts")
+                || text.contains("\"python.component\"")
+            {
                 continue;
             }
             let graph = load_file(&path, &registry).unwrap_or_else(|e| panic!("{e}"));

@@ -141,11 +141,7 @@ fn main() {
             let sim = run(build(), ClockMode::Sim);
             let wall = run(build(), ClockMode::Wall);
             let of = |r: &RunReport, id: &str| {
-                r.components
-                    .iter()
-                    .find(|c| c.id == id)
-                    .expect(id)
-                    .clone()
+                r.components.iter().find(|c| c.id == id).expect(id).clone()
             };
             let (py, rust) = (of(&sim, "py"), of(&sim, "rust"));
             let (wall_py, wall_rust) = (of(&wall, "py"), of(&wall, "rust"));

@@ -38,3 +38,24 @@ impl Component for Unavailable {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use myoflow_engine::{Harness, Rate};
+
+    #[test]
+    fn a_graph_using_python_is_refused_with_the_build_that_runs_it() {
+        let err = Harness::from_toml::<Unavailable>(
+            "file = \"envelope.py\"\nclass = \"Envelope\"\nparams = { order = 2 }",
+            Rate::hz(200).unwrap(),
+        )
+        .err()
+        .unwrap()
+        .to_string();
+        assert!(
+            err.starts_with("this myoflow was built without Python: build it with `cargo build --release --features python`"),
+            "{err}"
+        );
+    }
+}
