@@ -31,6 +31,7 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<filter::emg_normalize::EmgNormalize>()?;
     reg.register::<filter::inverse_log::InverseLog>()?;
     reg.register::<estimator::shoulder_angle::ShoulderAngleFromTracker>()?;
+    reg.register::<estimator::tracker_kalman::TrackerKalman>()?;
     reg.register::<estimator::armax::ArmaxEstimator>()?;
     reg.register::<estimator::hand_position::HandPosition>()?;
     reg.register::<sink::csv_recorder::CsvRecorder>()?;
@@ -40,11 +41,13 @@ pub fn register_all(reg: &mut Registry) -> Result<(), RegistryError> {
     reg.register::<driver::pa10_sim::Pa10Sim>()?;
     reg.register::<driver::gripper_sim::GripperSim>()?;
     reg.register::<corrector::motion_law::MotionLawCorrector>()?;
+    reg.register::<corrector::target_prior::TargetPrior>()?;
     reg.register::<classifier::grasp::GraspDiscriminator>()?;
     reg.register::<sink::reach_scorer::ReachScorer>()?;
     reg.register::<sink::robot_scorer::RobotScorer>()?;
     reg.register::<math::select::Select>()?;
     reg.register::<sink::reach_plots::ReachPlots>()?;
+    reg.register::<sink::path_content::PathContent>()?;
     reg.register::<sink::exo_scorer::ExoScorer>()?;
     reg.register::<sink::exo_comparison::ExoComparison>()?;
     reg.register::<sink::exo_plots::ExoPlots>()?;

@@ -64,8 +64,8 @@ use line_estimate::LineEstimate;
 /// and trusting the line the ARMAX estimate passes uncorrected. The return to rest runs on the same line.
 ///
 /// **A known line.** When the optional input `known_line` is connected and its flag is 1, its θ is
-/// the line (through the start) instead of the estimate, at the full gain k from the first tick of
-/// the movement. That separates the two halves of the method: how well eqs. 18–20 correct the elbow
+/// the line (through the start) instead of the estimate, at the full gain k (or `known_line_gain`,
+/// when given) from the first tick it is known. That separates the two halves of the method: how well eqs. 18–20 correct the elbow
 /// once the line is right, and how well the line is found. `graphs/emg_teleop.toml` feeds it the
 /// simulated subject's true line in a second corrector, whose column in the table is the ceiling of
 /// the method on that subject.
@@ -88,6 +88,7 @@ pub struct MotionLawCorrector {
     min_line_m: f64,
     max_correction: f64,
     full_gain_after: f64,
+    known_line_gain: f64,
     remove_rest_offset: bool,
     history: Vec<f64>,
     head: usize,
@@ -169,6 +170,10 @@ pub struct MotionLawParams {
     /// positive.
     #[serde(default = "max_correction")]
     pub max_correction_rad: f64,
+    /// k of eq. 19 while the line comes from `known_line`, in (0, 1); `gain` when not given. With
+    /// the ARMAX model running free, one tick's correction leaves (1 − k) of the distance to the line.
+    #[serde(default)]
+    pub known_line_gain: Option<f64>,
 }
 
 fn gain() -> f64 {
@@ -252,6 +257,7 @@ impl ComponentKind for MotionLawCorrector {
             min_line_m: p.min_line_m,
             max_correction: p.max_correction_rad,
             full_gain_after: p.full_gain_after_m,
+            known_line_gain: p.known_line_gain.unwrap_or(p.gain),
             remove_rest_offset: p.remove_rest_offset,
             history: vec![0.0; lag_ticks + 1],
             head: 0,
@@ -269,6 +275,14 @@ fn check(p: &MotionLawParams) -> Result<(), BuildError> {
     p.arm.check().map_err(|e| BuildError::param("arm", e))?;
     if !(p.gain > 0.0 && p.gain < 1.0) {
         return Err(BuildError::param("gain", "k must be in (0, 1) (eq. 19)"));
+    }
+    if let Some(k) = p.known_line_gain {
+        if !(k > 0.0 && k < 1.0) {
+            return Err(BuildError::param(
+                "known_line_gain",
+                "k must be in (0, 1) (eq. 19)",
+            ));
+        }
     }
     if !(0.0..=MAX_ARMAX_LAG_S).contains(&p.armax_lag_s) {
         return Err(BuildError::param(
@@ -388,10 +402,12 @@ impl MotionLawCorrector {
         };
     }
 
-    /// k of eq. 19 this tick: the full gain at rest, with the scaling disabled or on a known line;
-    /// else scaled by the stretch the line was fitted on.
+    /// k of eq. 19 this tick: `known_line_gain` on a known line (away from rest); the full gain at
+    /// rest or with the scaling disabled; else scaled by the stretch the line was fitted on.
     fn gain_now(&self, known_line: bool) -> f64 {
-        if self.state == MovementState::Rest || self.full_gain_after <= 0.0 || known_line {
+        if known_line && self.state != MovementState::Rest {
+            self.known_line_gain
+        } else if self.state == MovementState::Rest || self.full_gain_after <= 0.0 {
             self.gain
         } else {
             self.gain

@@ -71,6 +71,61 @@ fn max_trials() -> usize {
     64
 }
 
+/// The params of a scoring sink that follows a teleoperation session's trials: those of
+/// [`ScorerParams`] and which targets' trials to score.
+#[derive(Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrialScorerParams {
+    /// Where to write the table, relative to the graph's directory; none by default.
+    #[serde(default)]
+    pub table_path: Option<PathBuf>,
+    /// Also print the table on standard output at the end of the run.
+    #[serde(default)]
+    pub print: bool,
+    /// How many trials to keep (allocated at build time, at most 100 000); later ones are counted,
+    /// not kept.
+    #[serde(default = "max_trials")]
+    pub max_trials: usize,
+    /// Score only the trials to these targets (labels from 1); every trial when empty (the default).
+    #[serde(default)]
+    pub only_targets: Vec<u32>,
+}
+
+impl TrialScorerParams {
+    fn common(&self) -> ScorerParams {
+        ScorerParams {
+            table_path: self.table_path.clone(),
+            print: self.print,
+            max_trials: self.max_trials,
+        }
+    }
+
+    /// [`ScorerParams::check`].
+    pub fn check(&self, cx: &DeclareContext<'_>) -> Result<(), BuildError> {
+        self.common().check(cx)
+    }
+
+    /// [`ScorerParams::rows`].
+    pub fn rows<R>(&self) -> Rows<R> {
+        self.common().rows()
+    }
+
+    /// [`ScorerParams::report`].
+    pub fn report(&self, env: &BuildEnv) -> Report {
+        self.common().report(env)
+    }
+}
+
+/// `labels` with its trial taken for outside the trials (0) when its target is not in `only` (and
+/// `only` is not empty): what a scorer of [`TrialScorerParams::only_targets`] sees.
+pub fn only_targets(labels: Labels, only: &[u32]) -> Labels {
+    if only.is_empty() || only.contains(&labels.target) {
+        labels
+    } else {
+        Labels { trial: 0, ..labels }
+    }
+}
+
 /// A tick's protocol labels (the `protocol` output of `source.simulated_arm_subject`, or a recording's
 /// log): trial (from 1; 0 outside trials), target, speed, phase (1 reach, 2 hold, 3 return).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -198,6 +253,14 @@ mod tests {
         assert_eq!(next(2), Some(1), "trial 1 ends as trial 2 starts");
         assert_eq!(next(0), Some(2));
         assert_eq!(current, None);
+    }
+
+    #[test]
+    fn a_trial_to_a_target_not_scored_is_outside_the_trials() {
+        let labels = Labels::of(&[7.0, 6.0, 2.0, 1.0]);
+        assert_eq!(only_targets(labels, &[]), labels);
+        assert_eq!(only_targets(labels, &[6]), labels);
+        assert_eq!(only_targets(labels, &[1, 2, 3]).trial, 0);
     }
 
     #[test]

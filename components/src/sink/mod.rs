@@ -7,6 +7,7 @@ pub mod exo_comparison;
 pub mod exo_plots;
 pub mod exo_scorer;
 pub mod joint_profiles;
+pub mod path_content;
 pub mod reach_plots;
 pub mod reach_scorer;
 pub mod robot_scorer;

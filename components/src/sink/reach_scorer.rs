@@ -1,6 +1,6 @@
 //! `sink.reach_scorer`: measures every reach of a teleoperation session and prints the experiment table.
 
-use crate::shared::report::{next_trial, Labels, Report, Rows, ScorerParams};
+use crate::shared::report::{next_trial, only_targets, Labels, Report, Rows, TrialScorerParams};
 
 use myoflow_engine::{
     BoolInput, BuildEnv, BuildError, Component, ComponentError, ComponentKind, DeclareContext,
@@ -29,6 +29,9 @@ use table::{format_table, TrialRow};
 /// (relative to the graph's directory) and, with `print = true`, to standard output — this sink is the
 /// experiment's report, so writing it there is its job.
 ///
+/// With `only_targets`, trials to other targets are not scored (a graph can score a target outside
+/// a known set on its own table).
+///
 /// Choices: a trial ends when the trial label changes (or at `stop`); trials are kept in a list
 /// allocated at build time for `max_trials` (at most [`MAX_TRIALS`](crate::shared::report::MAX_TRIALS)),
 /// beyond which further trials are not kept (and counted in the log at `stop`); a `table_path` that is
@@ -38,6 +41,8 @@ pub struct ReachScorer {
     rows: Rows<TrialRow>,
     current: Option<Accumulator>,
     report: Report,
+    /// Targets whose trials are scored (all when empty).
+    only_targets: Vec<u32>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -66,7 +71,7 @@ pub const TRIAL_COLUMNS: [&str; 11] = [
     "rms_true_line_m",
 ];
 
-pub type ReachScorerParams = ScorerParams;
+pub type ReachScorerParams = TrialScorerParams;
 
 #[derive(Clone, Copy, Debug)]
 pub struct ReachScorerPorts {
@@ -196,6 +201,7 @@ impl ComponentKind for ReachScorer {
             rows: p.rows(),
             current: None,
             report: p.report(env),
+            only_targets: p.only_targets.clone(),
         })
     }
 }
@@ -215,7 +221,7 @@ impl Component for ReachScorer {
         }
         let now = ctx.now().as_secs_f64();
         let dt = ctx.dt();
-        let labels = Labels::of(ctx.read(ports.protocol));
+        let labels = only_targets(Labels::of(ctx.read(ports.protocol)), &self.only_targets);
         let phase = labels.phase;
         let ended = next_trial(
             &mut self.current,

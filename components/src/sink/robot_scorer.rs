@@ -1,7 +1,7 @@
 //! `sink.robot_scorer`: how the simulated robot followed its commands, trial by trial — the robot half
 //! of the teleoperation experiment's report.
 
-use crate::shared::report::{next_trial, Labels, Report, Rows, ScorerParams};
+use crate::shared::report::{next_trial, only_targets, Labels, Report, Rows, TrialScorerParams};
 use std::fmt::Write as _;
 
 use myoflow_engine::{
@@ -28,13 +28,16 @@ use crate::shared::report::speed_name;
 /// At `stop` it formats the table (Markdown) and writes it to `table_path` (relative to the graph's
 /// directory) and, with `print = true`, to standard output. Choices: as `sink.reach_scorer` (a trial
 /// ends when its label changes; at most `max_trials` are kept, allocated at build time, at most
-/// [`MAX_TRIALS`](crate::shared::report::MAX_TRIALS); a `table_path` that is a directory is refused);
+/// [`MAX_TRIALS`](crate::shared::report::MAX_TRIALS); a `table_path` that is a directory is refused;
+/// with `only_targets` the other targets' trials are not scored);
 /// ticks before the first target and hand samples are not scored.
 pub struct RobotScorer {
     ports: RobotScorerPorts,
     rows: Rows<RobotRow>,
     current: Option<Trial>,
     report: Report,
+    /// Targets whose trials are scored (all when empty).
+    only_targets: Vec<u32>,
     /// Ticks the driver held, in trials or not (a host lost between trials still makes it hold).
     held_in_run: u64,
 }
@@ -80,7 +83,7 @@ struct Trial {
     rejected_at_start: f64,
 }
 
-pub type RobotScorerParams = ScorerParams;
+pub type RobotScorerParams = TrialScorerParams;
 
 /// The names of the `trial` output's channels, in order (the values of [`RobotRow::to_output`]).
 pub const TRIAL_COLUMNS: [&str; 9] = [
@@ -149,6 +152,7 @@ impl ComponentKind for RobotScorer {
             rows: p.rows(),
             current: None,
             report: p.report(env),
+            only_targets: p.only_targets.clone(),
             held_in_run: 0,
         })
     }
@@ -185,7 +189,7 @@ impl Component for RobotScorer {
         if ctx.read_bool(ports.holding, 0) {
             self.held_in_run += 1;
         }
-        let labels = Labels::of(ctx.read(ports.protocol));
+        let labels = only_targets(Labels::of(ctx.read(ports.protocol)), &self.only_targets);
         let phase = labels.phase;
         let (clamped, rejected) = (ctx.scalar(ports.clamped), ctx.scalar(ports.rejected));
         let ended = next_trial(

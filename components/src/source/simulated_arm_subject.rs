@@ -354,10 +354,7 @@ impl SimulatedArmSubject {
     /// The `reach_line` output during `seg`: θ from rest to the trial's target and 1, or `[0, 0]`
     /// outside trials.
     fn reach_line(&self, seg: &Segment) -> [f64; 2] {
-        let target = seg
-            .target
-            .checked_sub(1)
-            .and_then(|i| self.protocol_params.targets.get(i as usize));
+        let target = self.protocol_params.target(seg.target);
         match target {
             Some(target) if seg.trial > 0 => {
                 let (from, to) = (self.protocol_params.rest_m, target.position_m);

@@ -19,6 +19,7 @@ fn params() -> MotionLawParams {
         max_correction_rad: 0.5,
         full_gain_after_m: 0.0,
         remove_rest_offset: false,
+        known_line_gain: None,
     }
 }
 
@@ -237,6 +238,40 @@ fn a_known_line_replaces_the_estimate_at_full_gain_from_the_first_moving_tick() 
         assert_eq!(line[k].1, vec![theta, 1.0], "tick {k}");
         let left = (elbow[k] - samples[k][2]).abs() / 0.15;
         assert!(left < 0.16, "tick {k}: {left} of the error left");
+    }
+}
+
+#[test]
+fn on_a_known_line_known_line_gain_replaces_the_gain() {
+    // As above with gain 0.5 and known_line_gain 0.9: the same correction as gain 0.9, while without
+    // a known line the law keeps gain 0.5.
+    let samples = reach();
+    let off = |k: usize| samples[k][2] + 0.15;
+    let theta = (TARGET[1] - START[1]).atan2(TARGET[0] - START[0]);
+    let elbow = |gain: f64, known_gain: Option<f64>, line: Option<[f64; 2]>| {
+        let mut p = params();
+        p.gain = gain;
+        p.known_line_gain = known_gain;
+        run_with_line(p, &samples, off, line)
+            .output_channel("elbow", 0)
+            .unwrap()
+    };
+    let known = Some([theta, 1.0]);
+    assert_eq!(elbow(0.5, Some(0.9), known), elbow(0.9, None, known));
+    assert_ne!(elbow(0.5, Some(0.9), known), elbow(0.5, None, known));
+    assert_eq!(elbow(0.5, Some(0.9), None), elbow(0.5, None, None));
+    for k in ["0.0", "1.0", "nan"] {
+        let err = Harness::from_toml::<MotionLawCorrector>(
+            &format!("start_m = [0.32, 0.24]\nknown_line_gain = {k}"),
+            Rate::hz(1000).unwrap(),
+        )
+        .err()
+        .unwrap()
+        .to_string();
+        assert_eq!(
+            err, "param `known_line_gain` k must be in (0, 1) (eq. 19)",
+            "{k}"
+        );
     }
 }
 

@@ -8,6 +8,7 @@ fn params() -> ReachScorerParams {
         table_path: None,
         print: false,
         max_trials: 4,
+        only_targets: Vec::new(),
     }
 }
 

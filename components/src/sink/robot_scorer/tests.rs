@@ -7,6 +7,7 @@ fn params() -> RobotScorerParams {
         table_path: None,
         print: false,
         max_trials: 4,
+        only_targets: Vec::new(),
     }
 }
 

@@ -168,6 +168,12 @@ pub struct ProtocolParams {
     /// T1, T2, … in order.
     #[serde(default = "targets")]
     pub targets: Vec<Target>,
+    /// Targets reached after all the trials to `targets`, each at every speed (slowest first), labelled
+    /// after them (n + 1, n + 2, …); none by default. For a reach to a target a graph does not know —
+    /// `graphs/emg_teleop_beyond.toml` adds one its target prior has not been given — without changing
+    /// the listed targets' trials, which keep their times (and so, from the same seed, every sample).
+    #[serde(default)]
+    pub extra_targets: Vec<Target>,
     /// One reach (and return) duration per speed, slowest first, s.
     #[serde(default = "durations")]
     pub reach_durations_s: Vec<f64>,
@@ -234,6 +240,7 @@ impl Default for ProtocolParams {
             rest_m: rest(),
             rest_wrist_rad: 0.0,
             targets: targets(),
+            extra_targets: Vec::new(),
             reach_durations_s: durations(),
             rest_s: one(),
             hold_s: hold(),
@@ -249,6 +256,14 @@ impl Default for ProtocolParams {
 }
 
 impl ProtocolParams {
+    /// The target labelled `label` (from 1: `targets`, then `extra_targets`).
+    pub fn target(&self, label: u32) -> Option<&Target> {
+        let k = (label as usize).checked_sub(1)?;
+        self.targets
+            .get(k)
+            .or_else(|| self.extra_targets.get(k - self.targets.len()))
+    }
+
     /// Refuses, at its dotted path under `protocol`, a param [`Protocol::new`] cannot build a
     /// `session` from for `arm`, or that makes the session too long to precompute.
     pub fn check(&self, session: Session, arm: &ArmGeometry) -> Result<(), BuildError> {
@@ -291,9 +306,7 @@ impl ProtocolParams {
     /// Refuses more than [`MAX_TRIALS`] trials, and a target out of `arm`'s reach or with a wrist
     /// angle that is not finite.
     fn check_trials(&self, arm: &ArmGeometry) -> Result<(), BuildError> {
-        let trials = self
-            .targets
-            .len()
+        let trials = (self.targets.len() + self.extra_targets.len())
             .saturating_mul(self.reach_durations_s.len());
         if trials > MAX_TRIALS {
             return Err(BuildError::param(
@@ -304,16 +317,18 @@ impl ProtocolParams {
                 ),
             ));
         }
-        for (k, target) in self.targets.iter().enumerate() {
-            reachable(
-                &format!("protocol.targets[{k}].position_m"),
-                arm,
-                target.position_m,
-            )?;
-            finite(
-                &format!("protocol.targets[{k}].wrist_rad"),
-                target.wrist_rad,
-            )?;
+        for (list, targets) in [
+            ("targets", &self.targets),
+            ("extra_targets", &self.extra_targets),
+        ] {
+            for (k, target) in targets.iter().enumerate() {
+                reachable(
+                    &format!("protocol.{list}[{k}].position_m"),
+                    arm,
+                    target.position_m,
+                )?;
+                finite(&format!("protocol.{list}[{k}].wrist_rad"), target.wrist_rad)?;
+            }
         }
         Ok(())
     }
@@ -330,7 +345,10 @@ impl ProtocolParams {
             Session::Teleop => self
                 .reach_durations_s
                 .iter()
-                .map(|d| self.targets.len() as f64 * (self.rest_s + 2.0 * d + self.hold_s))
+                .map(|d| {
+                    (self.targets.len() + self.extra_targets.len()) as f64
+                        * (self.rest_s + 2.0 * d + self.hold_s)
+                })
                 .sum::<f64>(),
             Session::Identification => {
                 let id = &self.identification;
@@ -458,7 +476,8 @@ impl Builder {
 }
 
 impl Builder {
-    /// The teleoperation trials: every target at every speed, each rest, reach, hold, return.
+    /// The teleoperation trials: every target at every speed, each rest, reach, hold, return; then
+    /// the extra targets the same way.
     fn trials(
         &mut self,
         p: &ProtocolParams,
@@ -466,11 +485,29 @@ impl Builder {
         still: Motion,
     ) -> Result<(), Unreachable> {
         let mut trial = 0;
+        let lists = [(0, &p.targets), (p.targets.len(), &p.extra_targets)];
+        for (first, targets) in lists {
+            self.trials_to(p, arm, still, targets, first, &mut trial)?;
+        }
+        Ok(())
+    }
+
+    /// Every target of `targets` (labelled from `first` + 1) at every speed, trials numbered on from
+    /// `trial`.
+    fn trials_to(
+        &mut self,
+        p: &ProtocolParams,
+        arm: &ArmGeometry,
+        still: Motion,
+        targets: &[Target],
+        first: usize,
+        trial: &mut u32,
+    ) -> Result<(), Unreachable> {
         for (s, &dur) in p.reach_durations_s.iter().enumerate() {
-            for (k, target) in p.targets.iter().enumerate() {
+            for (k, target) in targets.iter().enumerate() {
                 let [t1, t2] = arm.inverse(target.position_m)?;
-                trial += 1;
-                let label = [trial, k as u32 + 1, s as u32 + 1];
+                *trial += 1;
+                let label = [*trial, (first + k) as u32 + 1, s as u32 + 1];
                 let to = Motion::Line {
                     from: p.rest_m,
                     to: target.position_m,

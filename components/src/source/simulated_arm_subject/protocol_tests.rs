@@ -192,3 +192,44 @@ fn a_posture_out_of_reach_is_the_only_way_building_can_fail() {
         Unreachable { x: 2.0, y: 2.0 }
     );
 }
+
+#[test]
+fn extra_targets_come_after_every_listed_trial_which_keep_their_times() {
+    let (plain, p, arm) = teleop();
+    let extra = Target {
+        position_m: [0.54, 0.36],
+        wrist_rad: 0.0,
+    };
+    let with = ProtocolParams {
+        extra_targets: vec![extra],
+        ..p.clone()
+    };
+    let prot = Protocol::new(Session::Teleop, &with, &arm, 1).unwrap();
+    // Every segment up to the last listed trial's return is the same; the final rest follows the
+    // extra trials instead.
+    let listed = plain.segments.len() - 1;
+    assert_eq!(prot.segments[..listed], plain.segments[..listed]);
+    let reaches: Vec<_> = prot.segments[listed..]
+        .iter()
+        .filter(|s| s.phase == Phase::Reach)
+        .collect();
+    assert_eq!(reaches.len(), 3);
+    for (s, r) in reaches.iter().enumerate() {
+        assert_eq!(
+            (r.trial, r.target, r.speed),
+            (16 + s as u32, 6, s as u32 + 1)
+        );
+        assert_eq!(
+            r.motion,
+            Motion::Line {
+                from: p.rest_m,
+                to: extra.position_m,
+                wrist: [0.0, 0.0]
+            }
+        );
+    }
+    assert_eq!(with.target(6), Some(&extra));
+    assert_eq!(with.target(5), Some(&p.targets[4]));
+    assert_eq!(with.target(0), None);
+    assert_eq!(with.target(7), None);
+}
