@@ -243,23 +243,51 @@ fn a_known_line_replaces_the_estimate_at_full_gain_from_the_first_moving_tick() 
 
 #[test]
 fn on_a_known_line_known_line_gain_replaces_the_gain() {
-    // As above with gain 0.5 and known_line_gain 0.9: the same correction as gain 0.9, while without
-    // a known line the law keeps gain 0.5.
+    // As above with gain 0.5 and known_line_gain 0.9: away from rest the same correction as gain 0.9,
+    // at rest gain 0.5 still (the pull to the start point is not on the line), and without a known
+    // line the law keeps gain 0.5 throughout.
     let samples = reach();
     let off = |k: usize| samples[k][2] + 0.15;
     let theta = (TARGET[1] - START[1]).atan2(TARGET[0] - START[0]);
-    let elbow = |gain: f64, known_gain: Option<f64>, line: Option<[f64; 2]>| {
+    let run = |gain: f64, known_gain: Option<f64>, line: Option<[f64; 2]>| {
         let mut p = params();
         p.gain = gain;
         p.known_line_gain = known_gain;
-        run_with_line(p, &samples, off, line)
-            .output_channel("elbow", 0)
-            .unwrap()
+        let h = run_with_line(p, &samples, off, line);
+        (
+            h.output_channel("elbow", 0).unwrap(),
+            h.output_channel("state", 0).unwrap(),
+        )
+    };
+    // The elbow at the ticks at rest (state 0) and away from it, in order.
+    let split = |(elbow, state): (Vec<f64>, Vec<f64>)| {
+        assert_eq!(elbow.len(), state.len());
+        let pick = |rest: bool| {
+            elbow
+                .iter()
+                .zip(&state)
+                .filter(|(_, s)| (**s == 0.0) == rest)
+                .map(|(e, _)| *e)
+                .collect::<Vec<f64>>()
+        };
+        (pick(true), pick(false), state.clone())
     };
     let known = Some([theta, 1.0]);
-    assert_eq!(elbow(0.5, Some(0.9), known), elbow(0.9, None, known));
-    assert_ne!(elbow(0.5, Some(0.9), known), elbow(0.5, None, known));
-    assert_eq!(elbow(0.5, Some(0.9), None), elbow(0.5, None, None));
+    let (rest, away, state) = split(run(0.5, Some(0.9), known));
+    let (_, away_09, state_09) = split(run(0.9, None, known));
+    let (rest_05, away_05, state_05) = split(run(0.5, None, known));
+    assert_eq!(state, state_09);
+    assert_eq!(state, state_05);
+    assert!(
+        rest.len() > 100 && away.len() > 1000,
+        "{} ticks at rest, {} away",
+        rest.len(),
+        away.len()
+    );
+    assert_eq!(away, away_09);
+    assert_eq!(rest, rest_05);
+    assert_ne!(away, away_05);
+    assert_eq!(run(0.5, Some(0.9), None), run(0.5, None, None));
     for k in ["0.0", "1.0", "nan"] {
         let err = Harness::from_toml::<MotionLawCorrector>(
             &format!("start_m = [0.32, 0.24]\nknown_line_gain = {k}"),
