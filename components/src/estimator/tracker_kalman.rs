@@ -32,15 +32,50 @@ use serde::{Deserialize, Serialize};
 ///
 /// **The trade-off and the default.** σ_a and the lead set it: small σ_a trusts the model (less noise,
 /// more lag in a reach's accelerations), large σ_a trusts the samples; a lead removes the resampler's
-/// lag but extrapolates with the noisier velocity. The test `trade_off_on_a_minimum_jerk_reach` (run
-/// with `--ignored --nocapture`) measures both on the simulated subject's own session (its protocol's
-/// reaches to T1–T5 at three speeds, the tracker point on the upper arm, 1.2 mm noise at 30 Hz, noise
-/// seeds 1–4, brought to 1 kHz as the engine would): the RMS error against the true point while the
-/// hand moves, and the content above 5 Hz over the session. The raw tracker as the paper's graph links
-/// it (held) is 3.83 mm off while moving with 1.82 mm above 5 Hz. The default is the setting with the
-/// least content above 5 Hz among those no less accurate than that: σ_a = 0.35 m/s² with a lead of one
-/// period, 3.72 mm and 0.70 mm (σ_a = 1 m/s²: 2.45 mm and 1.26 mm; 0.25 m/s²: 4.59 mm and 0.58 mm;
-/// without the lead, 6.8 mm and 0.48 mm at 0.35 m/s²) — the whole table is in that test's comment.
+/// lag but extrapolates with the noisier velocity. The test `trade_off_on_a_minimum_jerk_reach`
+/// measures both on the simulated subject's own session (its protocol's reaches to T1–T5 at three
+/// speeds, the tracker point on the upper arm, 1.2 mm noise at 30 Hz, noise seeds 1–4, brought to
+/// 1 kHz as the engine would): the RMS error against the true point while the hand moves (and, on the
+/// noise-free tracker, how much of it is the filter's lag), and the content above 5 Hz (4th-order
+/// Butterworth high-pass) over the session. Measured with
+/// `cargo test -p myoflow-components --lib trade_off -- --ignored --nocapture` (myoflow at issue 19;
+/// deterministic, the same in a debug or a release build):
+///
+/// | filter | σ_a (m/s²) | lead (ms) | RMS error moving (mm) | of it lag (noise-free, mm) | content > 5 Hz (mm) |
+/// |---|---|---|---|---|---|
+/// | raw, held (the paper's graph) | – | 0 | 3.83 | 3.44 | 1.821 |
+/// | raw, 30 Hz linear | – | 0 | 6.14 | 5.99 | 1.009 |
+/// | Kalman CV | 0.125 | 0.0 | 9.18 | 9.14 | 0.311 |
+/// | Kalman CV | 0.25 | 0.0 | 7.32 | 7.25 | 0.419 |
+/// | Kalman CV | 0.35 | 0.0 | 6.83 | 6.75 | 0.482 |
+/// | Kalman CV | 0.5 | 0.0 | 6.51 | 6.42 | 0.555 |
+/// | Kalman CV | 0.7 | 0.0 | 6.34 | 6.23 | 0.628 |
+/// | Kalman CV | 1 | 0.0 | 6.24 | 6.12 | 0.705 |
+/// | Kalman CV | 2 | 0.0 | 6.16 | 6.03 | 0.840 |
+/// | Kalman CV | 4 | 0.0 | 6.15 | 6.00 | 0.933 |
+/// | Kalman CV | 0.125 | 16.7 | 7.69 | 7.63 | 0.352 |
+/// | Kalman CV | 0.25 | 16.7 | 5.34 | 5.21 | 0.499 |
+/// | Kalman CV | 0.35 | 16.7 | 4.62 | 4.45 | 0.591 |
+/// | Kalman CV | 0.5 | 16.7 | 4.11 | 3.90 | 0.705 |
+/// | Kalman CV | 0.7 | 16.7 | 3.82 | 3.56 | 0.829 |
+/// | Kalman CV | 1 | 16.7 | 3.65 | 3.33 | 0.975 |
+/// | Kalman CV | 2 | 16.7 | 3.56 | 3.12 | 1.288 |
+/// | Kalman CV | 4 | 16.7 | 3.62 | 3.05 | 1.623 |
+/// | Kalman CV | 0.125 | 33.3 | 7.13 | 7.04 | 0.393 |
+/// | Kalman CV | 0.25 | 33.3 | 4.59 | 4.40 | 0.579 |
+/// | **Kalman CV (default)** | **0.35** | **33.3** | **3.72** | **3.45** | **0.701** |
+/// | Kalman CV | 0.5 | 33.3 | 3.07 | 2.66 | 0.858 |
+/// | Kalman CV | 0.7 | 33.3 | 2.67 | 2.09 | 1.036 |
+/// | Kalman CV | 1 | 33.3 | 2.45 | 1.63 | 1.256 |
+/// | Kalman CV | 2 | 33.3 | 2.45 | 1.04 | 1.772 |
+/// | Kalman CV | 4 | 33.3 | 2.82 | 0.72 | 2.403 |
+///
+/// The raw tracker as the paper's graph links it (held) is 3.83 mm off while moving, with 1.82 mm
+/// above 5 Hz. The default is the setting with the least content above 5 Hz among those no less
+/// accurate than that: σ_a = 0.35 m/s² with a lead of one period (3.72 mm, 0.70 mm: 62 % less content
+/// at 3 % less error). Without the lead no setting is as accurate as the raw tracker (the resampler's
+/// 33 ms); a larger σ_a buys accuracy with content (1 m/s²: 2.45 mm, 1.26 mm), a smaller one the
+/// reverse (0.25 m/s²: 4.59 mm, 0.58 mm).
 ///
 /// Ports: input `tracker` (f64 × 3, m); outputs `position` (f64 × 3, m: the filtered tracker point
 /// `lead_s` ahead) and `velocity` (f64 × 3, m/s). Nothing is published before the first sample, nor

@@ -37,14 +37,38 @@ fn filtered(p: TrackerKalmanParams, samples: &[[f64; 3]]) -> Vec<(Time, Vec<f64>
     h.output("position").unwrap()
 }
 
-/// The steady-state posterior variance of p, m², from the Riccati recursion of the type's doc.
-fn steady_posterior_variance(sigma_a: f64, r: f64, t: f64) -> f64 {
+/// The steady-state variance of the error of p when the tracked point is still, m²: the filter's
+/// steady-state gains K = (k₀, k₁) from the Riccati recursion of the type's doc, then the error
+/// e ← A e + K w (A = (I − K H) F, w the measurement noise of variance `r`) to its stationary
+/// covariance Σ = A Σ Aᵀ + K Kᵀ r. This is below the Riccati P₀₀, which also counts the model's
+/// acceleration noise that a still point does not have. Also returns P₀₀.
+fn steady_still_variance(sigma_a: f64, r: f64, t: f64) -> (f64, f64) {
     let mut a = AxisFilter::start(0.0, r, 1.0);
+    let (mut k0, mut k1) = (0.0, 0.0);
     for _ in 0..10_000 {
         a.predict(t, sigma_a * sigma_a);
+        (k0, k1) = (a.c00 / (a.c00 + r), a.c01 / (a.c00 + r));
         a.update(0.0, r);
     }
-    a.c00
+    let m = [[1.0 - k0, (1.0 - k0) * t], [-k1, 1.0 - k1 * t]];
+    let (mut s00, mut s01, mut s11) = (0.0, 0.0, 0.0);
+    for _ in 0..100_000 {
+        (s00, s01, s11) = (
+            m[0][0] * m[0][0] * s00
+                + 2.0 * m[0][0] * m[0][1] * s01
+                + m[0][1] * m[0][1] * s11
+                + k0 * k0 * r,
+            m[0][0] * m[1][0] * s00
+                + (m[0][0] * m[1][1] + m[0][1] * m[1][0]) * s01
+                + m[0][1] * m[1][1] * s11
+                + k0 * k1 * r,
+            m[1][0] * m[1][0] * s00
+                + 2.0 * m[1][0] * m[1][1] * s01
+                + m[1][1] * m[1][1] * s11
+                + k1 * k1 * r,
+        );
+    }
+    (s00, a.c00)
 }
 
 #[test]
@@ -71,8 +95,9 @@ fn a_steady_ramp_is_followed_without_lag_and_predicted_lead_s_ahead() {
 #[test]
 fn on_a_still_noisy_tracker_the_output_variance_is_the_filters_steady_state_variance() {
     // A known noisy signal: the tracker still at (0.1, 0.42, 0), white noise of the stated 1.2 mm per
-    // axis. With lead 0 the output is the posterior mean, whose error variance is the Riccati steady
-    // state P₀₀: 0.34 mm RMS for the default σ_a = 0.35 m/s², against 1.2 mm raw.
+    // axis. With lead 0 the output is the posterior mean; on a still point its error is the measurement
+    // noise through the steady-state filter: 0.816 mm RMS for the default σ_a = 0.35 m/s², against
+    // 1.2 mm raw (the Riccati P₀₀, 0.890 mm, also counts the model's acceleration noise).
     let sigma_z = 0.0012;
     let mut rng = ChaCha8Rng::seed_from_u64(19);
     let mut noise = || {
@@ -86,7 +111,13 @@ fn on_a_still_noisy_tracker_the_output_variance_is_the_filters_steady_state_vari
         .map(|_| [truth[0] + noise(), truth[1] + noise(), truth[2] + noise()])
         .collect();
     let out = filtered(params(0.35, 0.0), &samples);
-    let p00 = steady_posterior_variance(0.35, sigma_z * sigma_z, 1.0 / TRACKER_HZ as f64);
+    let (still, p00) = steady_still_variance(0.35, sigma_z * sigma_z, 1.0 / TRACKER_HZ as f64);
+    assert!(
+        (still.sqrt() - 0.816e-3).abs() < 0.001e-3,
+        "{}",
+        still.sqrt()
+    );
+    assert!((p00.sqrt() - 0.890e-3).abs() < 0.001e-3, "{}", p00.sqrt());
     for axis in 0..3 {
         let e2: Vec<f64> = out[100..]
             .iter()
@@ -94,12 +125,11 @@ fn on_a_still_noisy_tracker_the_output_variance_is_the_filters_steady_state_vari
             .collect();
         let var = e2.iter().sum::<f64>() / e2.len() as f64;
         assert!(
-            (var / p00 - 1.0).abs() < 0.1,
+            (var / still - 1.0).abs() < 0.05,
             "axis {axis}: {:.3} mm RMS vs {:.3} mm",
             1e3 * var.sqrt(),
-            1e3 * p00.sqrt()
+            1e3 * still.sqrt()
         );
-        assert!((p00.sqrt() - 0.34e-3).abs() < 0.005e-3, "{}", p00.sqrt());
     }
 }
 
@@ -297,34 +327,10 @@ fn the_default_smooths_the_tracker_and_removes_the_resamplers_lag() {
     );
 }
 
-/// The lag-vs-noise table behind the default (`cargo test -p myoflow-components --release --lib
-/// trade_off -- --ignored --nocapture`). Noise seeds 1–4; the lag column is the same setting on the
-/// noise-free tracker (what the filter's dynamics alone cost). As measured (myoflow at issue 19):
-///
-/// | filter | σ_a (m/s²) | lead (ms) | RMS error moving (mm) | of it lag (mm) | content > 5 Hz (mm) |
-/// |---|---|---|---|---|---|
-/// | raw, held (the paper's graph) | – | 0 | 3.83 | 3.44 | 1.821 |
-/// | raw, 30 Hz linear | – | 0 | 6.14 | 5.99 | 1.009 |
-/// | Kalman CV | 0.125 | 0 | 9.18 | 9.14 | 0.311 |
-/// | Kalman CV | 0.25 | 0 | 7.32 | 7.25 | 0.419 |
-/// | Kalman CV | 0.35 | 0 | 6.83 | 6.75 | 0.482 |
-/// | Kalman CV | 0.5 | 0 | 6.51 | 6.42 | 0.555 |
-/// | Kalman CV | 1 | 0 | 6.24 | 6.12 | 0.705 |
-/// | Kalman CV | 2 | 0 | 6.16 | 6.03 | 0.840 |
-/// | Kalman CV | 0.25 | 16.7 | 5.34 | 5.21 | 0.499 |
-/// | Kalman CV | 0.35 | 16.7 | 4.62 | 4.45 | 0.591 |
-/// | Kalman CV | 0.5 | 16.7 | 4.11 | 3.90 | 0.705 |
-/// | Kalman CV | 0.7 | 16.7 | 3.82 | 3.56 | 0.829 |
-/// | Kalman CV | 1 | 16.7 | 3.65 | 3.33 | 0.975 |
-/// | Kalman CV | 2 | 16.7 | 3.56 | 3.12 | 1.288 |
-/// | Kalman CV | 0.125 | 33.3 | 7.13 | 7.04 | 0.393 |
-/// | Kalman CV | 0.25 | 33.3 | 4.59 | 4.40 | 0.579 |
-/// | **Kalman CV (default)** | **0.35** | **33.3** | **3.72** | **3.45** | **0.701** |
-/// | Kalman CV | 0.5 | 33.3 | 3.07 | 2.66 | 0.858 |
-/// | Kalman CV | 0.7 | 33.3 | 2.67 | 2.09 | 1.036 |
-/// | Kalman CV | 1 | 33.3 | 2.45 | 1.63 | 1.256 |
-/// | Kalman CV | 2 | 33.3 | 2.45 | 1.04 | 1.772 |
-/// | Kalman CV | 4 | 33.3 | 2.82 | 0.72 | 2.403 |
+/// The lag-vs-noise table behind the default, printed (`cargo test -p myoflow-components --lib
+/// trade_off -- --ignored --nocapture`); as measured, it is in the doc of [`TrackerKalman`]. Noise
+/// seeds 1–4; the lag column is the same setting on the noise-free tracker (what the filter's
+/// dynamics alone cost).
 #[test]
 #[ignore = "a measurement that prints a table"]
 fn trade_off_on_a_minimum_jerk_reach() {
