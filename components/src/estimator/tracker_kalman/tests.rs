@@ -344,11 +344,17 @@ fn trade_off_on_a_minimum_jerk_reach() {
             m.iter().map(|m| m.above_5hz_mm).sum::<f64>() / 4.0,
         )
     };
-    let raw_settings: [(&str, fn() -> Setting); 2] = [
-        ("raw, held (the paper's graph)", || Setting::RawHeld),
-        ("raw, 30 Hz linear", || Setting::RawLinear),
-    ];
-    for (name, raw) in raw_settings {
+    for (name, held) in [
+        ("raw, held (the paper's graph)", true),
+        ("raw, 30 Hz linear", false),
+    ] {
+        let raw = || {
+            if held {
+                Setting::RawHeld
+            } else {
+                Setting::RawLinear
+            }
+        };
         let (e, c) = mean(&|s| measure(raw(), 0.0012, s));
         let lag = measure(raw(), 0.0, 1).error_mm;
         println!("| {name} | – | 0 | {e:.2} | {lag:.2} | {c:.3} |");
