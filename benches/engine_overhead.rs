@@ -230,8 +230,29 @@ fn loading(registry: &Registry) {
     );
 }
 
+/// `MYOFLOW_BENCH_PROFILE=N`: one run of the N-gain chain for a tenth of the steps and nothing else,
+/// for a profiler (`valgrind --tool=callgrind --toggle-collect='*tick_loop*'`).
+fn profile_only(registry: &Registry) -> bool {
+    let Some(n) = std::env::var("MYOFLOW_BENCH_PROFILE")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    else {
+        return false;
+    };
+    let ticks = STEPS / 10 / (n as u64 + 1);
+    let (wall, steps, bytes) = measure(&chain(n, &["1 kHz"]), n, Span::from_millis(ticks), registry);
+    println!(
+        "N = {n}: {steps} steps, {:.1} ns/step, {bytes} bytes/component",
+        wall * 1e9 / steps as f64
+    );
+    true
+}
+
 fn main() {
     let registry = myoflow_components::builtin_registry();
+    if profile_only(&registry) {
+        return;
+    }
     println!(
         "engine overhead per component step, sim clock, median of 3 (steps: component steps run)"
     );

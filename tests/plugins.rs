@@ -121,11 +121,11 @@ fn the_emg_graph_runs_from_the_cli_with_both_plugins() {
     let out = myoflow(&["run", "graphs/emg_plugins.toml"]);
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{}\n{}", stdout, text(&out.stderr));
-    for row in [
-        "mains                  notch.powerline",
-        "onset                  tkeo.onset",
-    ] {
-        assert!(stdout.contains(row), "{stdout}");
+    for row in [["mains", "notch.powerline"], ["onset", "tkeo.onset"]] {
+        let listed = stdout
+            .lines()
+            .any(|l| l.split_whitespace().take(2).eq(row.iter().copied()));
+        assert!(listed, "no row {row:?} in:\n{stdout}");
     }
 }
 

@@ -92,10 +92,10 @@ fn a_split_wall_clock_run_delivers_every_sample_in_order_and_tools_see_it() {
             .map(|l| l.split_whitespace().collect::<Vec<_>>())
             .unwrap_or_else(|| panic!("{key} not listed:\n{listed}"))
     };
-    assert_eq!(row(SRC_KEY), vec![SRC_KEY, "f64[1]", "200", "Hz", "a"]);
+    assert_eq!(row(SRC_KEY), vec![SRC_KEY, "f64[1]", "a", "200", "Hz"]);
     assert_eq!(
         row("myoflow/split_ramp/gain/out"),
-        vec!["myoflow/split_ramp/gain/out", "f64[1]", "200", "Hz", "b"]
+        vec!["myoflow/split_ramp/gain/out", "f64[1]", "b", "200", "Hz"]
     );
 
     // The producer's rate, from the stamps and sequence numbers: exact, however late they arrive.
