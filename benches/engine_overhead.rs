@@ -240,7 +240,8 @@ fn profile_only(registry: &Registry) -> bool {
         return false;
     };
     let ticks = STEPS / 10 / (n as u64 + 1);
-    let (wall, steps, bytes) = measure(&chain(n, &["1 kHz"]), n, Span::from_millis(ticks), registry);
+    let (wall, steps, bytes) =
+        measure(&chain(n, &["1 kHz"]), n, Span::from_millis(ticks), registry);
     println!(
         "N = {n}: {steps} steps, {:.1} ns/step, {bytes} bytes/component",
         wall * 1e9 / steps as f64

@@ -53,6 +53,8 @@ fn topic(width: usize) -> Topic {
             width,
         },
         rate: Rate::hz(1000).unwrap(),
+        channels: Vec::new(),
+        unit: String::new(),
         linked: true,
     }
 }

@@ -293,9 +293,9 @@ mod tests {
             .expect("named after the recorder when built alone");
         // Ticks at 0, 0.1 … 0.9 s: the samples stamped up to 0.9 s, all of them.
         assert_eq!(port.len(), 901);
-        for k in 0..901 {
+        for (k, row) in rows.iter().enumerate().take(901) {
             assert_eq!(Time(port.times[k]), fast.tick_time(k as u64));
-            assert_eq!(port.sample(k), &rows[k][..]);
+            assert_eq!(port.sample(k), &row[..]);
         }
         assert!(!dir.path().join("out/r.mcap.partial").exists());
     }

@@ -81,12 +81,14 @@ fn key_columns(table: &Table) -> usize {
         .unwrap_or(table.header.len())
 }
 
+/// A cell across runs: variant, table, row, row key, column.
+type CellKey = (usize, String, usize, Vec<String>, String);
+
 /// Every numeric cell of every run, gathered by variant, table, row key and column, in the order
 /// first met.
 pub fn gather(runs: &[RunResult]) -> Vec<Stat> {
-    let mut order: Vec<(usize, String, usize, Vec<String>, String)> = Vec::new();
-    let mut values: BTreeMap<(usize, String, usize, Vec<String>, String), Vec<(u64, f64)>> =
-        BTreeMap::new();
+    let mut order: Vec<CellKey> = Vec::new();
+    let mut values: BTreeMap<CellKey, Vec<(u64, f64)>> = BTreeMap::new();
     for run in runs {
         for t in &run.tables {
             let keys = key_columns(&t.table);

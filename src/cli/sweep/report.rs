@@ -148,7 +148,7 @@ fn csv(variants: &[Variant], stats: &[Stat]) -> anyhow::Result<Vec<u8>> {
             values.join(" "),
         ])?;
     }
-    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 fn json(
