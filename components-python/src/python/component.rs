@@ -38,7 +38,9 @@ use ports::PortHandles;
 ///     def stop(self): ...                    # optional, after the last tick
 /// ```
 ///
-/// Port specs: a width, or `{"width", "type": "f64"|"bool", "optional", "doc"}` for inputs and
+/// Port specs: a width, or `{"width", "type": "f64"|"bool", "optional", "window", "doc"}` for inputs
+/// (`"window": True`: `inputs[name]` is every sample since the last tick as an (n, width) array and
+/// `inputs[name + ".t"]` their stamps in s, new arrays each tick; f64 and required only) and
 /// `{"width" or "channels": [names], "type", "unit", "doc"}` for outputs. The engine checks and
 /// resamples them as any component's ports, and drops (and counts) a non-finite output value.
 ///
@@ -145,7 +147,9 @@ impl Component for PythonComponent {
             }
         }
         Python::attach(|py| {
-            self.arrays.fill_inputs(py, ctx);
+            self.arrays
+                .fill_inputs(py, ctx)
+                .map_err(|e| self.raised(py, "step", &e))?;
             let t = ctx.now().as_secs_f64();
             let (inputs, outputs) = (self.views.0.bind(py), self.views.1.bind(py));
             let returned = self

@@ -1,12 +1,14 @@
 //! The numpy arrays a Python component's `step` reads and writes: one per port, allocated once when
 //! the component is built and the same objects every tick (so the class may keep references), filled
 //! from the engine's inputs before `step` and copied to its outputs after. float64 for `f64` ports,
-//! bool for `bool` ports; input arrays are read-only to Python.
+//! bool for `bool` ports; input arrays are read-only to Python. A window input is the exception: its
+//! block has as many rows as samples arrived since the last tick, so every tick it is a new read-only
+//! (n, width) array under the port's name and a new (n,) array of their stamps (s) under `name.t`.
 
 use myoflow_engine::StepContext;
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{IntoPyDict, PyDict};
 
 use super::ports::{Declared, InputHandle, OutputHandle, PortHandles};
 
@@ -14,12 +16,19 @@ use super::ports::{Declared, InputHandle, OutputHandle, PortHandles};
 pub enum Array {
     F64(Py<PyArray1<f64>>),
     Bool(Py<PyArray1<bool>>),
+    /// A window input's block and stamps, made anew every tick under these keys.
+    Window {
+        values_key: Py<PyAny>,
+        times_key: Py<PyAny>,
+    },
 }
 
 /// Every port's array, in declaration order, with the handles they copy through.
 pub struct PortArrays {
     inputs: Vec<(Declared<InputHandle>, Array)>,
     outputs: Vec<(Declared<OutputHandle>, Array)>,
+    /// The inputs' dict, behind the read-only mapping `step` receives (window blocks go in it).
+    in_dict: Py<PyDict>,
 }
 
 impl PortArrays {
@@ -34,6 +43,16 @@ impl PortArrays {
             let array = match port.handle {
                 InputHandle::F64(_) => Array::F64(zeros(py, port.width, &in_dict, &port.name)?),
                 InputHandle::Bool(_) => Array::Bool(zeros(py, port.width, &in_dict, &port.name)?),
+                InputHandle::Window(_) => {
+                    let (values_key, times_key) = window_keys(py, &port.name);
+                    let values = PyArray2::<f64>::zeros(py, [0, port.width], false);
+                    in_dict.set_item(&values_key, values)?;
+                    in_dict.set_item(&times_key, PyArray1::<f64>::zeros(py, 0, false))?;
+                    Array::Window {
+                        values_key,
+                        times_key,
+                    }
+                }
             };
             inputs.push((port.clone(), array));
         }
@@ -45,7 +64,12 @@ impl PortArrays {
             };
             outputs.push((port.clone(), array));
         }
-        Ok((PortArrays { inputs, outputs }, in_dict, out_dict))
+        let arrays = PortArrays {
+            inputs,
+            outputs,
+            in_dict: in_dict.clone().unbind(),
+        };
+        Ok((arrays, in_dict, out_dict))
     }
 
     /// Whether every required input has had a sample (before that `step` is not called).
@@ -55,13 +79,15 @@ impl PortArrays {
                 || match port.handle {
                     InputHandle::F64(h) => ctx.stamp(h).is_some(),
                     InputHandle::Bool(h) => ctx.stamp(h).is_some(),
+                    InputHandle::Window(h) => ctx.stamp(h).is_some(),
                 }
         })
     }
 
     /// Copies this tick's input values into the input arrays: an optional input that has had no
-    /// sample (or is unconnected) reads NaN, or false.
-    pub fn fill_inputs(&self, py: Python<'_>, ctx: &StepContext<'_>) {
+    /// sample (or is unconnected) reads NaN, or false; a window input's block and stamps are new
+    /// arrays.
+    pub fn fill_inputs(&self, py: Python<'_>, ctx: &StepContext<'_>) -> PyResult<()> {
         for (port, array) in &self.inputs {
             match (port.handle, array) {
                 (InputHandle::F64(h), Array::F64(a)) => {
@@ -80,9 +106,22 @@ impl PortArrays {
                         *v = ctx.read_bool(h, ch);
                     }
                 }
+                (
+                    InputHandle::Window(h),
+                    Array::Window {
+                        values_key,
+                        times_key,
+                    },
+                ) => {
+                    let (values, times) = window_arrays(py, ctx, h, port.width)?;
+                    let dict = self.in_dict.bind(py);
+                    dict.set_item(values_key.bind(py), values)?;
+                    dict.set_item(times_key.bind(py), times)?;
+                }
                 _ => {}
             }
         }
+        Ok(())
     }
 
     /// Copies the output arrays to the outputs, all published this tick; refuses an array Python
@@ -142,4 +181,35 @@ fn zeros<T: numpy::Element>(
     let array = PyArray1::<T>::zeros(py, width, false);
     dict.set_item(name, &array)?;
     Ok(array.unbind())
+}
+
+/// The dict keys of a window input's block (its name) and stamps (`name.t`), made once.
+fn window_keys(py: Python<'_>, name: &str) -> (Py<PyAny>, Py<PyAny>) {
+    let key = |s: String| pyo3::types::PyString::new(py, &s).into_any().unbind();
+    (key(name.to_string()), key(format!("{name}.t")))
+}
+
+/// This tick's block of window input `h` as a read-only (n, width) float64 array, and its stamps in
+/// seconds as a read-only (n,) one.
+fn window_arrays<'py>(
+    py: Python<'py>,
+    ctx: &StepContext<'_>,
+    h: myoflow_engine::WindowInput,
+    width: usize,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let window = ctx.window(h);
+    let values = PyArray2::<f64>::zeros(py, [window.len(), width], false);
+    let times = PyArray1::<f64>::zeros(py, window.len(), false);
+    {
+        // SAFETY: both arrays were just made here, are contiguous and not yet shared with Python.
+        let (v, t) = unsafe { (values.as_slice_mut()?, times.as_slice_mut()?) };
+        for (k, (stamp, sample)) in window.iter().enumerate() {
+            t[k] = stamp.as_secs_f64();
+            v[k * width..(k + 1) * width].copy_from_slice(sample);
+        }
+    }
+    let read_only = [("write", false)].into_py_dict(py)?;
+    values.call_method("setflags", (), Some(&read_only))?;
+    times.call_method("setflags", (), Some(&read_only))?;
+    Ok((values, times))
 }

@@ -1,12 +1,13 @@
 //! A Python class's ports as its `ports` declares them, checked and declared to the engine.
 //!
 //! `ports` maps `inputs` and `outputs` to port name → width, or → a spec dict:
-//! `{"width": 8, "type": "f64" | "bool", "optional": False, "doc": "…"}` for an input,
+//! `{"width": 8, "type": "f64" | "bool", "optional": False, "window": False, "doc": "…"}` for an
+//! input (`window`: every sample since the last tick as a block, f64 and required only),
 //! `{"width": 8, "type": …, "channels": ["biceps", …], "unit": "V", "doc": "…"}` for an output
 //! (`channels` may stand for `width`). The engine then checks them as any component's: names, widths,
 //! the types of the links to them, and resamples every input to the component's rate.
 
-use myoflow_engine::{BoolInput, BoolOutput, DeclareContext, Input, Output};
+use myoflow_engine::{BoolInput, BoolOutput, DeclareContext, Input, Output, WindowInput};
 use serde::Deserialize;
 
 /// A port's element type, as `ports` writes it.
@@ -26,6 +27,8 @@ struct InputSpec {
     elem: Elem,
     #[serde(default)]
     optional: bool,
+    #[serde(default)]
+    window: bool,
     #[serde(default)]
     doc: String,
 }
@@ -56,6 +59,8 @@ struct Listed {
 pub enum InputHandle {
     F64(Input),
     Bool(BoolInput),
+    /// Every sample since the previous tick, with its stamp.
+    Window(WindowInput),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -89,11 +94,22 @@ pub fn declare(json: &str, cx: &mut DeclareContext<'_>) -> Result<PortHandles, S
     for (name, value) in listed.inputs {
         let spec: InputSpec = parse("input", &name, value)?;
         let (w, doc) = (spec.width, spec.doc.as_str());
-        let handle = match (spec.elem, spec.optional) {
-            (Elem::F64, false) => InputHandle::F64(cx.input(&name, w, doc)),
-            (Elem::F64, true) => InputHandle::F64(cx.optional_input(&name, w, doc)),
-            (Elem::Bool, false) => InputHandle::Bool(cx.bool_input(&name, w, doc)),
-            (Elem::Bool, true) => InputHandle::Bool(cx.optional_bool_input(&name, w, doc)),
+        let handle = match (spec.elem, spec.optional, spec.window) {
+            (Elem::F64, false, false) => InputHandle::F64(cx.input(&name, w, doc)),
+            (Elem::F64, true, false) => InputHandle::F64(cx.optional_input(&name, w, doc)),
+            (Elem::Bool, false, false) => InputHandle::Bool(cx.bool_input(&name, w, doc)),
+            (Elem::Bool, true, false) => InputHandle::Bool(cx.optional_bool_input(&name, w, doc)),
+            (Elem::F64, false, true) => InputHandle::Window(cx.window_input(&name, w, doc)),
+            (Elem::Bool, _, true) => {
+                return Err(format!(
+                    "input `{name}`: a window input carries f64 samples; drop `window` or `type`"
+                ))
+            }
+            (Elem::F64, true, true) => {
+                return Err(format!(
+                    "input `{name}`: a window input is required; drop `window` or `optional`"
+                ))
+            }
         };
         handles.inputs.push(Declared {
             name,

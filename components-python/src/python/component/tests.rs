@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use myoflow_engine::{BuildEnv, Harness, KindError, Rate, Time};
+use myoflow_engine::{BuildEnv, Harness, InputLink, KindError, Rate, Time};
 
 use super::PythonComponent;
 
@@ -229,7 +229,7 @@ fn a_port_spec_it_cannot_read_is_refused_at_the_line_that_declares_it() {
         err,
         format!(
             "{}:4: `Typo.ports` input `x`: unknown field `widht`, expected one of `width`, `type`, \
-             `optional`, `doc`",
+             `optional`, `window`, `doc`",
             dir.join("typo.py").display()
         )
     );
@@ -277,4 +277,81 @@ class Life:
         std::fs::read_to_string(log).unwrap(),
         "start,step 0.0,step 0.1,stop"
     );
+}
+
+const BLOCK_MEAN: &str = r#"
+class BlockMean:
+    ports = {"inputs": {"x": {"width": 2, "window": True}}, "outputs": {"mean": 2, "n": 1, "last_t": 1}}
+
+    def __init__(self, params, rate_hz):
+        pass
+
+    def step(self, t, inputs, outputs):
+        block, stamps = inputs["x"], inputs["x.t"]
+        assert block.shape == (len(stamps), 2), block.shape
+        assert not block.flags.writeable and not stamps.flags.writeable
+        outputs["n"][0] = len(stamps)
+        if len(stamps):
+            outputs["mean"][:] = block.mean(axis=0)
+            outputs["last_t"][0] = stamps[-1]
+"#;
+
+#[test]
+fn a_window_input_hands_step_every_sample_since_the_last_tick_with_its_stamps() {
+    let dir = scratch("window", "block.py", BLOCK_MEAN);
+    let mut h = harness_in(&dir, "file = \"block.py\"\nclass = \"BlockMean\"", 100).unwrap();
+    let fast = Rate::hz(1000).unwrap();
+    // The link's producer rate sizes the block, as the engine does for a graph's link.
+    let link = InputLink {
+        producer_rate: fast,
+        policy: None,
+        max_age: None,
+    };
+    h.link("x", link).unwrap();
+    let rows: Vec<[f64; 2]> = (0..30).map(|k| [k as f64, -2.0 * k as f64]).collect();
+    h.feed_rows("x", fast, &rows).unwrap();
+    h.run_ticks(3).unwrap();
+    let values = |port: &str| -> Vec<Vec<f64>> {
+        h.output(port)
+            .unwrap()
+            .into_iter()
+            .map(|(_, v)| v)
+            .collect()
+    };
+    // Tick 0 (t = 0) sees the sample stamped 0; ticks 1 and 2 the ten after each.
+    assert_eq!(values("n"), [[1.0], [10.0], [10.0]]);
+    assert_eq!(values("mean"), [[0.0, 0.0], [5.5, -11.0], [15.5, -31.0]]);
+    let last: Vec<f64> = values("last_t").into_iter().map(|v| v[0]).collect();
+    assert_eq!(
+        last,
+        [
+            0.0,
+            fast.tick_time(10).as_secs_f64(),
+            fast.tick_time(20).as_secs_f64()
+        ]
+    );
+}
+
+#[test]
+fn a_window_input_is_f64_and_required() {
+    for (spec, expected) in [
+        (
+            "{'width': 1, 'window': True, 'type': 'bool'}",
+            "input `x`: a window input carries f64 samples; drop `window` or `type`",
+        ),
+        (
+            "{'width': 1, 'window': True, 'optional': True}",
+            "input `x`: a window input is required; drop `window` or `optional`",
+        ),
+    ] {
+        let code = format!(
+            "class W:\n    ports = {{'inputs': {{'x': {spec}}}, 'outputs': {{'y': 1}}}}\n    def __init__(self, params, rate_hz):\n        pass\n    def step(self, t, inputs, outputs):\n        pass\n"
+        );
+        let dir = scratch("window-refused", "w.py", &code);
+        let err = harness_in(&dir, "file = \"w.py\"\nclass = \"W\"", 10)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains(expected), "{err}");
+    }
 }
