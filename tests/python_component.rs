@@ -16,12 +16,17 @@ fn registry() -> myoflow_engine::Registry {
     registry
 }
 
+/// The shipped graph's text, writing under `out`, a folder of the test's own (tests run at once).
+fn graph_text(out: &str) -> String {
+    std::fs::read_to_string("graphs/python_component.toml")
+        .unwrap()
+        .replace("{out}", &format!("../out/{out}"))
+}
+
 fn graph() -> myoflow_engine::Graph {
     let path = Path::new("graphs/python_component.toml");
-    let text = std::fs::read_to_string(path)
-        .unwrap()
-        .replace("{out}", "../out/python_component_test");
-    load_str(&text, path, &registry()).unwrap_or_else(|e| panic!("{e}"))
+    load_str(&graph_text("python_component_test"), path, &registry())
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
@@ -68,4 +73,54 @@ fn the_python_component_runs_on_a_thread_of_its_own() {
     let plan = Plan::from_graph(&graph()).unwrap();
     let groups: Vec<Option<&str>> = plan.groups.iter().map(|g| g.name.as_deref()).collect();
     assert_eq!(groups, [None, Some("own:envelope_py")]);
+}
+
+/// A component of `BlockEnvelope` (graphs/python/envelope.py) at 20 Hz, fed the same 200 Hz samples
+/// through a window input.
+const BLOCK_ENVELOPE: &str = r#"
+[components.envelope_block]
+kind = "python.component"
+rate = "20 Hz"
+inputs = { in = "rectified.out" }
+[components.envelope_block.params]
+file = "python/envelope.py"
+class = "BlockEnvelope"
+params = { order = 2, cutoff_hz = 5.0, channels = 8, input_rate_hz = 200.0 }
+"#;
+
+#[test]
+fn a_python_block_filter_on_a_window_input_sees_every_sample_in_order() {
+    let path = Path::new("graphs/python_component.toml");
+    let text = graph_text("python_component_block_test") + BLOCK_ENVELOPE;
+    let graph = load_str(&text, path, &registry()).unwrap_or_else(|e| panic!("{e}"));
+    let plan = Plan::from_graph(&graph).unwrap();
+    let mut rt = Runtime::build(&graph, &plan, None).unwrap_or_else(|e| panic!("{e}"));
+    let rust = rt.tap("envelope.out").unwrap();
+    let block = rt.tap("envelope_block.out").unwrap();
+    rt.run(RunOptions {
+        clock: ClockMode::Sim,
+        duration: None,
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let (rust, block) = (rust.samples(), block.samples());
+    assert_eq!(block.len(), 50, "2.5 s at 20 Hz");
+    let mut worst: f64 = 0.0;
+    for (t, b) in &block {
+        // Each block ends at its tick's own stamp, so its last value is the per-sample filter's there.
+        let (_, r) = rust
+            .iter()
+            .find(|(tr, _)| tr == t)
+            .unwrap_or_else(|| panic!("filter.butterworth published nothing at {t}"));
+        for (x, y) in r.iter().zip(b) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    println!(
+        "largest |block - rust| = {worst:e} counts over {} blocks",
+        block.len()
+    );
+    assert!(
+        worst <= AGREEMENT,
+        "the block filter differs by {worst:e} from filter.butterworth"
+    );
 }

@@ -38,3 +38,30 @@ class Envelope:
         self.block[0] = inputs["in"]
         y, self.zi = signal.sosfilt(self.sos, self.block, axis=0, zi=self.zi)
         outputs["out"][:] = y[0]
+
+
+class BlockEnvelope(Envelope):
+    """The same filter, run slower than its input: every tick `step` gets the samples that arrived
+    since the last one as a block (a window input) and filters them in one `sosfilt` call, the state
+    kept across blocks, publishing the last filtered sample. So the output at a tick is the per-sample
+    filter's value at the newest sample, with one Python call per block instead of one per sample.
+
+    Params: those of `Envelope`, plus `input_rate_hz`, the rate of the samples (the filter is designed
+    at that rate, not at the component's own).
+    """
+
+    @staticmethod
+    def ports(params, rate_hz):
+        ports = Envelope.ports(params, rate_hz)
+        ports["inputs"]["in"]["window"] = True
+        return ports
+
+    def __init__(self, params, rate_hz):
+        super().__init__(params, float(params["input_rate_hz"]))
+
+    def step(self, t, inputs, outputs):
+        block = inputs["in"]
+        if len(block) == 0:
+            return False  # no new sample: publish nothing
+        y, self.zi = signal.sosfilt(self.sos, block, axis=0, zi=self.zi)
+        outputs["out"][:] = y[-1]
