@@ -189,6 +189,9 @@ fn window_keys(py: Python<'_>, name: &str) -> (Py<PyAny>, Py<PyAny>) {
     (key(name.to_string()), key(format!("{name}.t")))
 }
 
+/// A window input's block, (n, width), and its stamps, (n,).
+type WindowArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// This tick's block of window input `h` as a read-only (n, width) float64 array, and its stamps in
 /// seconds as a read-only (n,) one.
 fn window_arrays<'py>(
@@ -196,7 +199,7 @@ fn window_arrays<'py>(
     ctx: &StepContext<'_>,
     h: myoflow_engine::WindowInput,
     width: usize,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<WindowArrays<'py>> {
     let window = ctx.window(h);
     let values = PyArray2::<f64>::zeros(py, [window.len(), width], false);
     let times = PyArray1::<f64>::zeros(py, window.len(), false);
