@@ -115,10 +115,10 @@ impl Component for Gain {
             ctx.skip(out);
             return Ok(());
         }
-        let (gain, offset) = (&self.gain, &self.offset);
-        for i in 0..gain.len() {
-            let x = ctx.read(input)[i];
-            ctx.output(out)[i] = gain[i] * x + offset[i];
+        let x = ctx.read(input);
+        let y = ctx.output(out);
+        for (((y, x), g), o) in y.iter_mut().zip(x).zip(&self.gain).zip(&self.offset) {
+            *y = g * x + o;
         }
         Ok(())
     }

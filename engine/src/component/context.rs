@@ -244,8 +244,9 @@ impl<'a> StepContext<'a> {
     /// sample arrives (and for an unconnected optional input) every channel reads 0.0 and
     /// [`StepContext::stamp`] is `None`.
     #[inline]
-    pub fn read(&self, input: Input) -> &[f64] {
-        &self.inputs[input.0].values
+    pub fn read(&self, input: Input) -> &'a [f64] {
+        let inputs: &'a [InputState] = self.inputs;
+        &inputs[input.0].values
     }
     /// The current value of `input` once it has a sample; `None` before the first sample and for an
     /// unconnected optional input (the usual way to read an optional input).

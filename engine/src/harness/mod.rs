@@ -56,7 +56,7 @@ use thiserror::Error;
 use crate::component::guard::{self, catch};
 use crate::component::{BuildEnv, BuildError, ComponentKind, DeclareContext};
 use crate::registry::{parse_params, KindError, ParamError};
-use crate::runtime::partition::{Node, Partition};
+use crate::runtime::partition::Partition;
 use crate::runtime::RunError;
 use crate::signal::Resample;
 use crate::time::{Rate, Span, Time};
@@ -123,15 +123,14 @@ impl Harness {
         let handles = K::declare(&params, &mut cx)?;
         let ports = cx.finish()?;
         let component = K::build(&params, handles, &env)?;
-        let node = Node::new(
+        let mut partition = Partition::new(None);
+        partition.add_node(
             env.id.clone(),
             K::KIND.into(),
             env.rate,
             guard::boxed(component),
             &ports,
         );
-        let mut partition = Partition::new(None);
-        partition.nodes.push(node);
         let mut rig = Rig::new(partition);
         for (i, spec) in ports.inputs.iter().enumerate() {
             rig.expose_input(spec.name.clone(), 0, i, spec.clone());

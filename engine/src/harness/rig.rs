@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use super::{HarnessError, InputLink};
 use crate::port::{InputSpec, OutputSpec};
-use crate::runtime::partition::{Feed, Partition, Sink};
+use crate::runtime::partition::{Feed, Partition, RingFeed, Sink};
 use crate::runtime::{RunError, WallClock};
 use crate::signal::{LinkBuffer, Reader, Resample};
 use crate::time::{ClockMode, Rate, Span, Time};
@@ -146,14 +146,20 @@ impl Rig {
             let capacity = link.producer_rate.max_ticks_per_period_of(input.rate) + 4;
             p.buffers.push(LinkBuffer::new(ty.width, capacity));
             p.inbound.push(Box::new(script) as Box<dyn Inbound>);
-            let feed = Feed {
+            let feed = Feed::Ring(RingFeed {
                 buffer: p.buffers.len() - 1,
                 reader: Reader::new(policy, link.producer_rate.period()),
                 inbound: Some(p.inbound.len() - 1),
                 feedback: false,
-            };
-            let node = &mut p.nodes[input.node];
-            node.connect(input.port, &input.spec, feed, link.max_age, capacity);
+            });
+            p.connect(
+                input.node,
+                input.port,
+                &input.spec,
+                feed,
+                link.max_age,
+                capacity,
+            );
         }
     }
 

@@ -8,8 +8,8 @@ use crate::component::{BuildEnv, InputSource};
 use crate::graph::{Graph, GraphError, GraphErrors};
 use crate::plan::{Plan, PlannedLink};
 use crate::runtime::hosts;
-use crate::runtime::partition::{Feed, Node, Partition, Sink};
-use crate::signal::{LinkBuffer, Reader};
+use crate::runtime::partition::{Feed, Partition, RingFeed, Sink};
+use crate::signal::{LinkBuffer, Reader, Resample};
 use crate::transport::{channel_pair, HostNetwork};
 
 /// Extra ring slots on links from another host, whose samples may arrive in bursts.
@@ -131,10 +131,17 @@ impl<'a> Assembly<'a> {
             let gi = assembly.partitions.len();
             let mut partition = Partition::new(name);
             for ci in members {
-                match assembly.node(ci, seed) {
-                    Ok(node) => {
-                        assembly.place[ci] = Some((gi, partition.nodes.len()));
-                        partition.nodes.push(node);
+                let decl = &graph.components[ci];
+                match build_component(graph, ci, seed) {
+                    Ok(component) => {
+                        let slot = partition.add_node(
+                            decl.id.clone(),
+                            decl.kind.clone(),
+                            decl.rate,
+                            component,
+                            decl.ports(),
+                        );
+                        assembly.place[ci] = Some((gi, slot));
                     }
                     Err(e) => errors.push(*e),
                 }
@@ -150,19 +157,6 @@ impl<'a> Assembly<'a> {
 
     fn here(&self, ci: usize) -> bool {
         self.host.is_none() || self.graph.components[ci].host.as_deref() == self.host
-    }
-
-    /// Component `ci` built, its inputs not yet fed.
-    fn node(&self, ci: usize, seed: u64) -> Result<Node, Box<GraphError>> {
-        let decl = &self.graph.components[ci];
-        let component = build_component(self.graph, ci, seed)?;
-        Ok(Node::new(
-            decl.id.clone(),
-            decl.kind.clone(),
-            decl.rate,
-            component,
-            decl.ports(),
-        ))
     }
 
     fn cross_thread(&self, pl: &PlannedLink) -> bool {
@@ -195,42 +189,64 @@ impl<'a> Assembly<'a> {
             let ports = self.graph.components[link.to.component].ports();
             let width = ports.inputs[link.to.port].ty.width;
             let capacity = self.capacity(pl);
-            let consumer = &mut self.partitions[cg];
-            consumer.buffers.push(LinkBuffer::new(width, capacity));
-            let buffer = consumer.buffers.len() - 1;
-            let inbound = match self.place[link.from.component] {
-                Some((pg, ps)) if self.cross_thread(pl) => {
-                    let (tx, rx) = channel_pair(pl.capacity * 16, self.abort.clone());
-                    self.partitions[cg].inbound.push(Box::new(rx));
-                    let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
-                    route.sinks.push(Sink::Out(Box::new(tx)));
-                    Some(self.partitions[cg].inbound.len() - 1)
-                }
-                Some((pg, ps)) => {
-                    let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
-                    route.sinks.push(Sink::Local(buffer));
-                    None
-                }
-                None => {
-                    let net = network
-                        .as_deref_mut()
-                        .expect("a producer off this host implies a split build");
-                    let host = self.host.unwrap_or_default();
-                    let rx = hosts::subscribe(self.graph, host, pl.link, net)?;
-                    self.partitions[cg].inbound.push(rx);
-                    Some(self.partitions[cg].inbound.len() - 1)
-                }
-            };
-            let feed = Feed {
-                buffer,
-                reader: Reader::new(pl.policy, pl.producer_period),
-                inbound,
-                feedback: link.feedback,
-            };
-            let node = &mut self.partitions[cg].nodes[cs];
             let spec = &ports.inputs[link.to.port];
-            node.connect(link.to.port, spec, feed, link.max_age, capacity);
+            let feed = match self.place[link.from.component] {
+                Some((pg, ps)) if pg == cg && !self.cross_thread(pl) && pl.policy == Resample::Hold => {
+                    let slot = self.partitions[cg].input_slot(cs, link.to.port);
+                    let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
+                    route.sinks.push(Sink::Direct(slot));
+                    Feed::Direct
+                }
+                from => Feed::Ring(self.ring(pl, from, width, capacity, &mut network)?),
+            };
+            self.partitions[cg].connect(cs, link.to.port, spec, feed, link.max_age, capacity);
         }
         Ok(())
+    }
+
+    /// A ring for link `pl` into this process, from the producer at `from` (partition, slot; `None`
+    /// off this host), and what fills it.
+    fn ring<'n>(
+        &mut self,
+        pl: &PlannedLink,
+        from: Option<(usize, usize)>,
+        width: usize,
+        capacity: usize,
+        network: &mut Option<&'n mut (dyn HostNetwork + 'n)>,
+    ) -> Result<RingFeed, GraphErrors> {
+        let link = &self.graph.links[pl.link];
+        let (cg, _) = self.place[link.to.component].expect("a link into this process");
+        let consumer = &mut self.partitions[cg];
+        consumer.buffers.push(LinkBuffer::new(width, capacity));
+        let buffer = consumer.buffers.len() - 1;
+        let inbound = match from {
+            Some((pg, ps)) if self.cross_thread(pl) => {
+                let (tx, rx) = channel_pair(pl.capacity * 16, self.abort.clone());
+                self.partitions[cg].inbound.push(Box::new(rx));
+                let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
+                route.sinks.push(Sink::Out(Box::new(tx)));
+                Some(self.partitions[cg].inbound.len() - 1)
+            }
+            Some((pg, ps)) => {
+                let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
+                route.sinks.push(Sink::Local(buffer));
+                None
+            }
+            None => {
+                let net = network
+                    .as_deref_mut()
+                    .expect("a producer off this host implies a split build");
+                let host = self.host.unwrap_or_default();
+                let rx = hosts::subscribe(self.graph, host, pl.link, net)?;
+                self.partitions[cg].inbound.push(rx);
+                Some(self.partitions[cg].inbound.len() - 1)
+            }
+        };
+        Ok(RingFeed {
+            buffer,
+            reader: Reader::new(pl.policy, pl.producer_period),
+            inbound,
+            feedback: link.feedback,
+        })
     }
 }

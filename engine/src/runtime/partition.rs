@@ -1,5 +1,6 @@
 //! One scheduler thread: its components in execution order, the links into them, and the tick loop.
 
+use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -12,7 +13,7 @@ use crate::runtime::clock::WallClock;
 use crate::runtime::error::RunError;
 use crate::runtime::gate::StartGate;
 use crate::runtime::stats::NodeStats;
-use crate::signal::{InputState, LinkBuffer, OutputState, Reader};
+use crate::signal::{copy_values, InputState, LinkBuffer, OutputState, Reader};
 use crate::time::{ClockMode, Rate, Span, TickClock, Time};
 use crate::transport::{Inbound, Outbound};
 
@@ -20,7 +21,20 @@ use crate::transport::{Inbound, Outbound};
 pub(crate) const SIM_TIMING_EVERY: u64 = 8;
 
 /// Where an input's samples come from.
-pub(crate) struct Feed {
+pub(crate) enum Feed {
+    /// Nothing: an optional input left unconnected.
+    Unconnected,
+    /// Its producer, on this thread, writes each valid sample straight into the input as it publishes
+    /// (a `hold` link within one partition). Every sample such a producer publishes is stamped at or
+    /// before the consumer's current instant, so the newest one is exactly what `hold` would take from
+    /// a ring; the ring and its reader are skipped.
+    Direct,
+    /// A ring of this partition's, read with the link's policy.
+    Ring(RingFeed),
+}
+
+/// A link read from a ring of samples.
+pub(crate) struct RingFeed {
     /// Index into the partition's buffers.
     pub buffer: usize,
     pub reader: Reader,
@@ -33,6 +47,8 @@ pub(crate) struct Feed {
 pub(crate) enum Sink {
     /// A buffer of this partition (producer and consumer on the same thread).
     Local(usize),
+    /// An input of this partition, by index into its `inputs` ([`Feed::Direct`]).
+    Direct(usize),
     /// Another thread, another host, or a tap.
     Out(Box<dyn Outbound>),
 }
@@ -53,72 +69,23 @@ pub(crate) struct Node {
     pub component: Box<dyn Component>,
     /// The next tick to run and its time.
     pub clock: TickClock,
-    /// What the component's context reads, one per input, beside where each input's samples come from.
-    pub inputs: Vec<InputState>,
-    pub feeds: Vec<Option<Feed>>,
+    /// Where the states its context reads lie in the partition's `inputs`, one per input, beside
+    /// where each input's samples come from.
+    pub inputs: Range<usize>,
+    pub feeds: Vec<Feed>,
     /// What the component's context writes, one per output, beside where each output's samples go.
     pub outputs: Vec<OutputState>,
     pub routes: Vec<Route>,
     pub stats: NodeStats,
 }
 
-impl Node {
-    /// A node with every input unconnected and every output going nowhere yet.
-    pub(crate) fn new(
-        id: String,
-        kind: String,
-        rate: Rate,
-        component: Box<dyn Component>,
-        ports: &PortList,
-    ) -> Node {
-        Node {
-            id,
-            kind,
-            rate,
-            component,
-            clock: TickClock::new(rate),
-            inputs: ports
-                .inputs
-                .iter()
-                .map(|spec| InputState::new(spec, None, 1))
-                .collect(),
-            feeds: ports.inputs.iter().map(|_| None).collect(),
-            outputs: ports.outputs.iter().map(OutputState::new).collect(),
-            routes: ports
-                .outputs
-                .iter()
-                .map(|spec| Route {
-                    name: spec.name.clone(),
-                    elem: spec.ty.elem,
-                    warned: false,
-                    sinks: Vec::new(),
-                })
-                .collect(),
-            stats: NodeStats::default(),
-        }
-    }
-
-    /// Feeds input `i` (declared as `spec`) from `feed`, with the link's `max_age` and a window block
-    /// of `capacity`.
-    pub(crate) fn connect(
-        &mut self,
-        i: usize,
-        spec: &InputSpec,
-        feed: Feed,
-        max_age: Option<Span>,
-        capacity: usize,
-    ) {
-        let mut state = InputState::new(spec, max_age, capacity);
-        state.connected = true;
-        self.inputs[i] = state;
-        self.feeds[i] = Some(feed);
-    }
-}
-
 pub(crate) struct Partition {
     pub name: Option<String>,
     /// In execution order.
     pub nodes: Vec<Node>,
+    /// Every node's input states, node after node in execution order (so that a tick walks them
+    /// front to back), each node's in declaration order.
+    pub inputs: Vec<InputState>,
     pub buffers: Vec<LinkBuffer>,
     pub inbound: Vec<Box<dyn Inbound>>,
     /// Times steps from the CPU's time-stamp counter.
@@ -136,6 +103,7 @@ impl Partition {
         Partition {
             name,
             nodes: Vec::new(),
+            inputs: Vec::new(),
             buffers: Vec::new(),
             inbound: Vec::new(),
             timer: quanta::Clock::new(),
@@ -143,6 +111,70 @@ impl Partition {
             late_max: Arc::new(AtomicU64::new(0)),
             late_seen: 0,
         }
+    }
+
+    /// Appends a node (the last in execution order) with every input unconnected and every output
+    /// going nowhere yet; its index.
+    pub(crate) fn add_node(
+        &mut self,
+        id: String,
+        kind: String,
+        rate: Rate,
+        component: Box<dyn Component>,
+        ports: &PortList,
+    ) -> usize {
+        let start = self.inputs.len();
+        self.inputs.extend(
+            ports
+                .inputs
+                .iter()
+                .map(|spec| InputState::new(spec, None, 1)),
+        );
+        self.nodes.push(Node {
+            id,
+            kind,
+            rate,
+            component,
+            clock: TickClock::new(rate),
+            inputs: start..self.inputs.len(),
+            feeds: ports.inputs.iter().map(|_| Feed::Unconnected).collect(),
+            outputs: ports.outputs.iter().map(OutputState::new).collect(),
+            routes: ports
+                .outputs
+                .iter()
+                .map(|spec| Route {
+                    name: spec.name.clone(),
+                    elem: spec.ty.elem,
+                    warned: false,
+                    sinks: Vec::new(),
+                })
+                .collect(),
+            stats: NodeStats::default(),
+        });
+        self.nodes.len() - 1
+    }
+
+    /// The index in `inputs` of input `i` of node `node`.
+    pub(crate) fn input_slot(&self, node: usize, i: usize) -> usize {
+        self.nodes[node].inputs.start + i
+    }
+
+    /// Feeds input `i` (declared as `spec`) of node `node` from `feed`, with the link's `max_age` and
+    /// a window block of `capacity`.
+    pub(crate) fn connect(
+        &mut self,
+        node: usize,
+        i: usize,
+        spec: &InputSpec,
+        feed: Feed,
+        max_age: Option<Span>,
+        capacity: usize,
+    ) {
+        let mut state = InputState::new(spec, max_age, capacity);
+        state.connected = true;
+        let slot = self.input_slot(node, i);
+        self.inputs[slot] = state;
+        self.nodes[node].feeds[i] = feed;
     }
 
     /// Starts every component, waits until every other partition has started its own (`all_started`,
@@ -233,8 +265,10 @@ impl Partition {
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
         let mut stepping = (0, Time::ZERO);
-        let run = catch_unwind(AssertUnwindSafe(|| {
-            self.tick_loop(end, mode, clock, abort, &mut stepping)
+        // The loop is compiled once per clock mode, so that simulated time carries no wall-clock test.
+        let run = catch_unwind(AssertUnwindSafe(|| match mode {
+            ClockMode::Wall => self.tick_loop::<true>(end, clock, abort, &mut stepping),
+            ClockMode::Sim => self.tick_loop::<false>(end, clock, abort, &mut stepping),
         }));
         run.unwrap_or_else(|payload| {
             let (k, at) = stepping;
@@ -242,11 +276,10 @@ impl Partition {
         })
     }
 
-    /// The tick loop; `stepping` says which node and instant it is at.
-    fn tick_loop(
+    /// The tick loop (`WALL`: in wall-clock time); `stepping` says which node and instant it is at.
+    fn tick_loop<const WALL: bool>(
         &mut self,
         end: Time,
-        mode: ClockMode,
         mut clock: WallClock,
         abort: &AtomicBool,
         stepping: &mut (usize, Time),
@@ -259,7 +292,7 @@ impl Partition {
                 return Err(RunError::Aborted);
             }
             self.reached.store(now.as_nanos(), Ordering::Relaxed);
-            if mode == ClockMode::Wall {
+            if WALL {
                 clock.wait_until(now);
             }
             // One pass steps the components due now and finds the next instant.
@@ -267,7 +300,7 @@ impl Partition {
             for k in 0..self.nodes.len() {
                 if self.nodes[k].clock.time() == now {
                     *stepping = (k, now);
-                    self.step_node(k, now, mode, clock, abort)?;
+                    self.step_node::<WALL>(k, now, clock, abort)?;
                 }
                 next = next.min(self.nodes[k].clock.time());
             }
@@ -277,16 +310,17 @@ impl Partition {
     }
 
     /// One tick of node `k`: its inputs read, its step run, its outputs published.
-    fn step_node(
+    #[inline]
+    fn step_node<const WALL: bool>(
         &mut self,
         k: usize,
         now: Time,
-        mode: ClockMode,
         clock: WallClock,
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
         let Partition {
             nodes,
+            inputs,
             buffers,
             inbound,
             timer,
@@ -295,20 +329,22 @@ impl Partition {
             ..
         } = self;
         let node = &mut nodes[k];
-        node.read_inputs(buffers, inbound, now, mode, abort)?;
-        let finished = node.step(now, mode, clock, timer)?;
-        if let Some(late) = node.stats.lateness_ns.as_ref().map(|h| h.max()) {
-            if late > *late_seen {
-                *late_seen = late;
-                late_max.store(late, Ordering::Relaxed);
+        node.read_inputs::<WALL>(inputs, buffers, inbound, now, abort)?;
+        let finished = node.step::<WALL>(inputs, now, clock, timer)?;
+        if WALL {
+            if let Some(late) = node.stats.lateness_ns.as_ref().map(|h| h.max()) {
+                if late > *late_seen {
+                    *late_seen = late;
+                    late_max.store(late, Ordering::Relaxed);
+                }
             }
         }
         node.clock.advance();
         let next = node.clock.time();
-        if finished.is_some_and(|f| f > clock.instant_of(next)) {
+        if WALL && finished.is_some_and(|f| f > clock.instant_of(next)) {
             node.stats.overruns += 1;
         }
-        node.publish(buffers, now, next)
+        node.publish(inputs, buffers, now, next)
     }
 }
 
@@ -322,27 +358,35 @@ impl Node {
         }
     }
 
-    /// Brings every input's value up to `now`: samples arrived from other threads or hosts moved into
-    /// their buffers, then each buffer read with its link's policy.
-    fn read_inputs(
+    /// Brings every input's value up to `now`: a direct input has been written by its producer
+    /// already; otherwise samples arrived from other threads or hosts are moved into their buffers,
+    /// then each buffer is read with its link's policy.
+    #[inline]
+    fn read_inputs<const WALL: bool>(
         &mut self,
+        inputs: &mut [InputState],
         buffers: &mut [LinkBuffer],
         inbound: &mut [Box<dyn Inbound>],
         now: Time,
-        mode: ClockMode,
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
-        for (input, feed) in self.inputs.iter_mut().zip(self.feeds.iter_mut()) {
-            let Some(feed) = feed else { continue };
-            let buf = &mut buffers[feed.buffer];
-            if let Some(j) = feed.inbound {
-                // All samples stamped at or before `now` (before `now` on a feedback link).
-                let until = if feed.feedback { now } else { Time(now.0 + 1) };
-                inbound[j]
-                    .sync(buf, until, mode == ClockMode::Sim, abort)
-                    .map_err(|_| RunError::Aborted)?;
+        let states = &mut inputs[self.inputs.clone()];
+        for (input, feed) in states.iter_mut().zip(self.feeds.iter_mut()) {
+            match feed {
+                Feed::Unconnected => {}
+                Feed::Direct => input.new_samples = std::mem::take(&mut input.pending),
+                Feed::Ring(feed) => {
+                    let buf = &mut buffers[feed.buffer];
+                    if let Some(j) = feed.inbound {
+                        // All samples stamped at or before `now` (before `now` on a feedback link).
+                        let until = if feed.feedback { now } else { Time(now.0 + 1) };
+                        inbound[j]
+                            .sync(buf, until, !WALL, abort)
+                            .map_err(|_| RunError::Aborted)?;
+                    }
+                    feed.reader.read(buf, now, input);
+                }
             }
-            feed.reader.read(buf, now, input);
         }
         Ok(())
     }
@@ -353,50 +397,57 @@ impl Node {
     /// Step time comes from the TSC (a few ns per read); the wall clock's own time only where lateness
     /// needs it. Wall clock times every step (lateness and overruns need it); sim clock samples every
     /// [`SIM_TIMING_EVERY`]-th tick so that timing does not dominate the cost of small steps.
-    fn step(
+    #[inline]
+    fn step<const WALL: bool>(
         &mut self,
+        inputs: &[InputState],
         now: Time,
-        mode: ClockMode,
         clock: WallClock,
         timer: &quanta::Clock,
     ) -> Result<Option<Instant>, RunError> {
-        let started = (mode == ClockMode::Wall).then(Instant::now);
+        let started = WALL.then(Instant::now);
         if let (Some(started), Some(lateness)) = (started, &mut self.stats.lateness_ns) {
             lateness.record(clock.lateness_ns(now, started));
         }
         let tick = self.clock.tick();
-        let timed = mode == ClockMode::Wall || tick.is_multiple_of(SIM_TIMING_EVERY);
+        let timed = WALL || tick.is_multiple_of(SIM_TIMING_EVERY);
         let mut ctx = StepContext {
             now,
             tick,
             rate: self.rate,
-            inputs: &self.inputs,
+            inputs: &inputs[self.inputs.clone()],
             outputs: &mut self.outputs,
         };
         let t0 = if timed { timer.raw() } else { 0 };
         let result = self.component.step(&mut ctx);
-        let step_ns = timed.then(|| timer.delta_as_nanos(t0, timer.raw()));
         self.stats.steps += 1;
-        if let Some(ns) = step_ns {
+        let mut finished = None;
+        if timed {
+            let ns = timer.delta_as_nanos(t0, timer.raw());
             self.stats.record_step(ns);
+            finished = started.map(|s| s + std::time::Duration::from_nanos(ns));
         }
-        let finished = started
-            .zip(step_ns)
-            .map(|(s, ns)| s + std::time::Duration::from_nanos(ns));
         match result {
             Ok(()) => Ok(finished),
-            Err(source) => Err(RunError::Step {
-                component: self.id.clone(),
-                kind: self.kind.clone(),
-                at: now,
-                source,
-            }),
+            Err(source) => Err(self.step_failed(now, source)),
+        }
+    }
+
+    #[cold]
+    fn step_failed(&self, at: Time, source: crate::ComponentError) -> RunError {
+        RunError::Step {
+            component: self.id.clone(),
+            kind: self.kind.clone(),
+            at,
+            source,
         }
     }
 
     /// Publishes what the step wrote: valid samples to every sink, a watermark to every outbound one.
+    #[inline]
     fn publish(
         &mut self,
+        inputs: &mut [InputState],
         buffers: &mut [LinkBuffer],
         now: Time,
         next: Time,
@@ -408,16 +459,17 @@ impl Node {
                 self.stats.rejected += 1;
                 if !route.warned {
                     route.warned = true;
-                    tracing::warn!(
-                        component = %self.id,
-                        "output `{}` produced {:?} at {now}; the sample is dropped (consumers keep the previous value) and further ones are counted in the run summary",
-                        route.name,
-                        out.values
-                    );
+                    warn_rejected(&self.id, &route.name, now, &out.values);
                 }
             }
             for sink in &mut route.sinks {
                 match sink {
+                    Sink::Direct(j) if valid => {
+                        let input = &mut inputs[*j];
+                        copy_values(&mut input.values, &out.values);
+                        input.stamp = Some(now);
+                        input.pending += 1;
+                    }
                     Sink::Local(b) if valid => {
                         buffers[*b].push(now, &out.values);
                     }
@@ -427,12 +479,20 @@ impl Node {
                         }
                         tx.watermark(next);
                     }
-                    Sink::Local(_) => {}
+                    Sink::Direct(_) | Sink::Local(_) => {}
                 }
             }
         }
         Ok(())
     }
+}
+
+#[cold]
+fn warn_rejected(id: &str, output: &str, now: Time, values: &[f64]) {
+    tracing::warn!(
+        component = %id,
+        "output `{output}` produced {values:?} at {now}; the sample is dropped (consumers keep the previous value) and further ones are counted in the run summary",
+    );
 }
 
 /// Whether values may be published on a port of element type `elem`: finite numbers, and for a bool

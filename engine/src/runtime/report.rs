@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::time::Duration;
 
-use crate::runtime::partition::Partition;
+use crate::runtime::partition::{Feed, Partition};
 use crate::stats::Percentiles;
 use crate::time::ClockMode;
 use crate::time::{Rate, Span};
@@ -67,7 +67,10 @@ impl RunReport {
         let mut components = Vec::new();
         for p in partitions {
             for n in &p.nodes {
-                let feeds = n.feeds.iter().flatten();
+                let feeds = n.feeds.iter().filter_map(|f| match f {
+                    Feed::Ring(ring) => Some(ring),
+                    Feed::Direct | Feed::Unconnected => None,
+                });
                 components.push(ComponentReport {
                     id: n.id.clone(),
                     kind: n.kind.clone(),

@@ -171,6 +171,7 @@ mod tests {
 
     const MS: u64 = 1_000_000;
 
+    /// An input of one channel; with a block of `window` samples when `window` is above 1.
     fn input(window: usize) -> InputState {
         let spec = InputSpec {
             name: "in".into(),
@@ -179,7 +180,11 @@ mod tests {
                 width: 1,
             },
             required: true,
-            mode: InputMode::Value,
+            mode: if window > 1 {
+                InputMode::Window
+            } else {
+                InputMode::Value
+            },
             doc: String::new(),
         };
         InputState::new(&spec, None, window)
@@ -189,7 +194,7 @@ mod tests {
     fn run(policy: Resample, period_ms: u64, samples: &[(u64, f64)], at_ms: &[f64]) -> Vec<f64> {
         let mut buf = LinkBuffer::new(1, 16);
         let mut reader = Reader::new(policy, Span(period_ms * MS));
-        let mut inp = input(16);
+        let mut inp = input(1);
         let mut next = 0;
         at_ms
             .iter()

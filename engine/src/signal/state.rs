@@ -1,6 +1,6 @@
 //! Per-port state a component's [`crate::StepContext`] reads and writes, allocated once at build time.
 
-use crate::port::{InputSpec, OutputSpec};
+use crate::port::{InputMode, InputSpec, OutputSpec};
 use crate::time::{Span, Time};
 
 /// One input of a running component: its current resampled value and the block for window inputs.
@@ -11,6 +11,8 @@ pub struct InputState {
     pub(crate) max_age: Option<Span>,
     pub(crate) connected: bool,
     pub(crate) new_samples: usize,
+    /// Samples a direct producer wrote since the last tick read this input.
+    pub(crate) pending: usize,
     pub(crate) window_times: Vec<Time>,
     pub(crate) window_values: Vec<f64>,
     pub(crate) window_len: usize,
@@ -23,12 +25,18 @@ impl InputState {
         window_capacity: usize,
     ) -> InputState {
         let width = spec.ty.width;
+        // Only a window input keeps a block of samples.
+        let window_capacity = match spec.mode {
+            InputMode::Window => window_capacity,
+            InputMode::Value => 0,
+        };
         InputState {
             values: vec![0.0; width],
             stamp: None,
             max_age,
             connected: false,
             new_samples: 0,
+            pending: 0,
             window_times: vec![Time::ZERO; window_capacity],
             window_values: vec![0.0; window_capacity * width],
             window_len: 0,
