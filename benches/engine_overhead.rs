@@ -11,8 +11,9 @@
 //! mixed-rate chain (1 kHz → 400 Hz → 30 Hz, each rate a third of the chain), the teleoperation graph's
 //! simulated-time speed-up, and loading a 20 000-component graph (load, plan, build: time and peak heap).
 //!
-//! Memory is counted by this binary's allocator: "bytes/component" is the heap a built runtime holds,
-//! over its components; "peak" is the most heap live at once while loading.
+//! Memory is counted by this binary's allocator: "bytes/component" is the most heap a runtime holds
+//! while it runs (its statistics, made at start, included), over its components; "peak" is the most
+//! heap live at once while loading.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
@@ -84,9 +85,12 @@ fn build(graph: &str, registry: &Registry) -> (Runtime, usize) {
     (rt, held)
 }
 
-/// Runs `graph` for `duration`; (wall seconds of the run, component steps, heap held per component).
+/// Runs `graph` for `duration`; (wall seconds of the run, component steps, heap per component: the
+/// most the runtime held while running, statistics made at start included).
 fn measure(graph: &str, n: usize, duration: Span, registry: &Registry) -> (f64, u64, usize) {
-    let (rt, held) = build(graph, registry);
+    let before = LIVE.load(Ordering::Relaxed);
+    let (rt, _) = build(graph, registry);
+    PEAK.store(LIVE.load(Ordering::Relaxed), Ordering::Relaxed);
     let t0 = Instant::now();
     let report = rt
         .run(RunOptions {
@@ -95,6 +99,7 @@ fn measure(graph: &str, n: usize, duration: Span, registry: &Registry) -> (f64, 
         })
         .expect("runs");
     let wall = t0.elapsed().as_secs_f64();
+    let held = PEAK.load(Ordering::Relaxed).saturating_sub(before);
     let steps = report.components.iter().map(|c| c.steps).sum();
     (wall, steps, held / (n + 1))
 }

@@ -115,10 +115,12 @@ impl Component for Gain {
             ctx.skip(out);
             return Ok(());
         }
-        let x = ctx.read(input);
-        let y = ctx.output(out);
-        for (((y, x), g), o) in y.iter_mut().zip(x).zip(&self.gain).zip(&self.offset) {
-            *y = g * x + o;
+        let n = self.gain.len();
+        let (gain, offset) = (&self.gain[..n], &self.offset[..n]);
+        let x = &ctx.read(input)[..n];
+        let y = &mut ctx.output(out)[..n];
+        for i in 0..n {
+            y[i] = gain[i] * x[i] + offset[i];
         }
         Ok(())
     }

@@ -212,8 +212,12 @@ pub struct StepContext<'a> {
     pub(crate) now: Time,
     pub(crate) tick: u64,
     pub(crate) rate: Rate,
+    /// The component's inputs, and the partition's input values they point into.
     pub(crate) inputs: &'a [InputState],
+    pub(crate) input_values: &'a [f64],
+    /// The component's outputs, and the partition's output values they point into.
     pub(crate) outputs: &'a mut [OutputState],
+    pub(crate) output_values: &'a mut [f64],
 }
 
 impl<'a> StepContext<'a> {
@@ -239,39 +243,51 @@ impl<'a> StepContext<'a> {
     fn state(&self, input: impl InputPort) -> &InputState {
         &self.inputs[input.index()]
     }
+    /// The channels of input `i`.
+    #[inline]
+    fn values_of(&self, i: usize) -> &'a [f64] {
+        let (inputs, values): (&'a [InputState], &'a [f64]) = (self.inputs, self.input_values);
+        let state = &inputs[i];
+        &values[state.at..state.at + state.width]
+    }
+    /// The channels of output `o`, marked to be published.
+    #[inline]
+    fn output_of(&mut self, o: usize) -> &mut [f64] {
+        let state = &mut self.outputs[o];
+        state.publish = true;
+        &mut self.output_values[state.at..state.at + state.width]
+    }
 
     /// The current value of `input` (all channels), as resampled by the engine. Before the first
     /// sample arrives (and for an unconnected optional input) every channel reads 0.0 and
     /// [`StepContext::stamp`] is `None`.
     #[inline]
     pub fn read(&self, input: Input) -> &'a [f64] {
-        let inputs: &'a [InputState] = self.inputs;
-        &inputs[input.0].values
+        self.values_of(input.0)
     }
     /// The current value of `input` once it has a sample; `None` before the first sample and for an
     /// unconnected optional input (the usual way to read an optional input).
     #[inline]
-    pub fn read_if_any(&self, input: Input) -> Option<&[f64]> {
-        let state = &self.inputs[input.0];
-        state.stamp.map(|_| state.values.as_slice())
+    pub fn read_if_any(&self, input: Input) -> Option<&'a [f64]> {
+        self.inputs[input.0].stamp.map(|_| self.values_of(input.0))
     }
     /// Channel 0 of `input`.
     #[inline]
     pub fn scalar(&self, input: Input) -> f64 {
-        self.inputs[input.0].values[0]
+        self.values_of(input.0)[0]
     }
     /// Channel `ch` of a bool input (false before its first sample).
     pub fn read_bool(&self, input: BoolInput, ch: usize) -> bool {
-        self.inputs[input.0].values[ch] != 0.0
+        self.values_of(input.0)[ch] != 0.0
     }
     /// The block of samples that reached a window input since the previous tick, oldest first.
     pub fn window(&self, input: WindowInput) -> Window<'_> {
         let state = &self.inputs[input.0];
         let n = state.window_len;
         Window {
-            width: state.values.len(),
+            width: state.width,
             times: &state.window_times[..n],
-            values: &state.window_values[..n * state.values.len()],
+            values: &state.window_values[..n * state.width],
         }
     }
     /// The time stamp of the newest producer sample behind `input`'s value.
@@ -308,9 +324,7 @@ impl<'a> StepContext<'a> {
     /// The values of `output`, to be written. They keep last tick's values until overwritten.
     #[inline]
     pub fn output(&mut self, output: Output) -> &mut [f64] {
-        let state = &mut self.outputs[output.0];
-        state.publish = true;
-        &mut state.values
+        self.output_of(output.0)
     }
     /// Writes all channels of `output`.
     #[inline]
@@ -324,9 +338,7 @@ impl<'a> StepContext<'a> {
     }
     /// Writes channel `ch` of a bool output.
     pub fn write_bool(&mut self, output: BoolOutput, ch: usize, value: bool) {
-        let state = &mut self.outputs[output.0];
-        state.publish = true;
-        state.values[ch] = if value { 1.0 } else { 0.0 };
+        self.output_of(output.0)[ch] = if value { 1.0 } else { 0.0 };
     }
     /// Publishes nothing on `output` this tick (consumers keep what they had).
     #[inline]
@@ -342,14 +354,12 @@ impl<'a> StepContext<'a> {
         output: Output,
         mut f: impl FnMut(usize, f64) -> f64,
     ) -> bool {
-        let state = &self.inputs[input.0];
-        let out = &mut self.outputs[output.0];
-        if state.stamp.is_none() {
-            out.publish = false;
+        if self.inputs[input.0].stamp.is_none() {
+            self.outputs[output.0].publish = false;
             return false;
         }
-        out.publish = true;
-        for (ch, (y, &x)) in out.values.iter_mut().zip(&state.values).enumerate() {
+        let x = self.values_of(input.0);
+        for (ch, (y, &x)) in self.output_of(output.0).iter_mut().zip(x).enumerate() {
             *y = f(ch, x);
         }
         true

@@ -72,7 +72,7 @@ impl Rig {
     /// Records every sample output `port` of node `node` publishes, under `name`.
     pub fn record_output(&mut self, name: String, node: usize, port: usize, spec: OutputSpec) {
         let tap = Tap::new();
-        let route = &mut self.partition.nodes[node].routes[port];
+        let route = self.partition.route_mut(node, port);
         route.sinks.push(Sink::Out(Box::new(tap.outbound())));
         self.outputs.push(RecordedOutput { name, spec, tap });
     }
@@ -144,12 +144,13 @@ impl Rig {
                 .policy
                 .unwrap_or_else(|| Resample::default_for(link.producer_rate, input.rate, ty, mode));
             let capacity = link.producer_rate.max_ticks_per_period_of(input.rate) + 4;
-            p.buffers.push(LinkBuffer::new(ty.width, capacity));
-            p.inbound.push(Box::new(script) as Box<dyn Inbound>);
+            let signals = &mut p.signals;
+            signals.buffers.push(LinkBuffer::new(ty.width, capacity));
+            signals.inbound.push(Box::new(script) as Box<dyn Inbound>);
             let feed = Feed::Ring(RingFeed {
-                buffer: p.buffers.len() - 1,
+                buffer: signals.buffers.len() - 1,
                 reader: Reader::new(policy, link.producer_rate.period()),
-                inbound: Some(p.inbound.len() - 1),
+                inbound: Some(signals.inbound.len() - 1),
                 feedback: false,
             });
             p.connect(

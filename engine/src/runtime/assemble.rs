@@ -180,6 +180,8 @@ impl<'a> Assembly<'a> {
         if let (Some(host), Some(net)) = (self.host, network.as_deref_mut()) {
             hosts::publish_outputs(self.graph, host, &self.place, &mut self.partitions, net)?;
         }
+        // Per partition, the (output, input) pairs written directly.
+        let mut direct = vec![Vec::new(); self.partitions.len()];
         for pl in &self.plan.links {
             let link = &self.graph.links[pl.link];
             // A link into another host is carried by its producer's publisher.
@@ -191,15 +193,22 @@ impl<'a> Assembly<'a> {
             let capacity = self.capacity(pl);
             let spec = &ports.inputs[link.to.port];
             let feed = match self.place[link.from.component] {
-                Some((pg, ps)) if pg == cg && !self.cross_thread(pl) && pl.policy == Resample::Hold => {
-                    let slot = self.partitions[cg].input_slot(cs, link.to.port);
-                    let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
-                    route.sinks.push(Sink::Direct(slot));
+                Some((pg, ps))
+                    if pg == cg && !self.cross_thread(pl) && pl.policy == Resample::Hold =>
+                {
+                    let p = &self.partitions[cg];
+                    direct[cg].push((
+                        p.output_slot(ps, link.from.port),
+                        p.input_slot(cs, link.to.port),
+                    ));
                     Feed::Direct
                 }
                 from => Feed::Ring(self.ring(pl, from, width, capacity, &mut network)?),
             };
             self.partitions[cg].connect(cs, link.to.port, spec, feed, link.max_age, capacity);
+        }
+        for (partition, pairs) in self.partitions.iter_mut().zip(direct) {
+            partition.signals.set_direct(pairs);
         }
         Ok(())
     }
@@ -216,19 +225,21 @@ impl<'a> Assembly<'a> {
     ) -> Result<RingFeed, GraphErrors> {
         let link = &self.graph.links[pl.link];
         let (cg, _) = self.place[link.to.component].expect("a link into this process");
-        let consumer = &mut self.partitions[cg];
+        let consumer = &mut self.partitions[cg].signals;
         consumer.buffers.push(LinkBuffer::new(width, capacity));
         let buffer = consumer.buffers.len() - 1;
         let inbound = match from {
             Some((pg, ps)) if self.cross_thread(pl) => {
                 let (tx, rx) = channel_pair(pl.capacity * 16, self.abort.clone());
-                self.partitions[cg].inbound.push(Box::new(rx));
-                let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
+                let inbound = &mut self.partitions[cg].signals.inbound;
+                inbound.push(Box::new(rx));
+                let at = inbound.len() - 1;
+                let route = self.partitions[pg].route_mut(ps, link.from.port);
                 route.sinks.push(Sink::Out(Box::new(tx)));
-                Some(self.partitions[cg].inbound.len() - 1)
+                Some(at)
             }
             Some((pg, ps)) => {
-                let route = &mut self.partitions[pg].nodes[ps].routes[link.from.port];
+                let route = self.partitions[pg].route_mut(ps, link.from.port);
                 route.sinks.push(Sink::Local(buffer));
                 None
             }
@@ -238,8 +249,9 @@ impl<'a> Assembly<'a> {
                     .expect("a producer off this host implies a split build");
                 let host = self.host.unwrap_or_default();
                 let rx = hosts::subscribe(self.graph, host, pl.link, net)?;
-                self.partitions[cg].inbound.push(rx);
-                Some(self.partitions[cg].inbound.len() - 1)
+                let inbound = &mut self.partitions[cg].signals.inbound;
+                inbound.push(rx);
+                Some(inbound.len() - 1)
             }
         };
         Ok(RingFeed {

@@ -180,14 +180,17 @@ impl Runtime {
     pub fn attach(&mut self, port: &str, sink: Box<dyn Outbound>) -> Result<(), RunError> {
         let unknown = || RunError::UnknownTap(port.to_string());
         let (id, out) = port.split_once('.').ok_or_else(unknown)?;
-        let node = self
+        let partition = self
             .partitions
             .iter_mut()
-            .flat_map(|p| p.nodes.iter_mut())
+            .find(|p| p.nodes.iter().any(|n| n.id == id))
+            .ok_or_else(unknown)?;
+        let node = partition
+            .nodes
+            .iter()
             .find(|n| n.id == id)
             .ok_or_else(unknown)?;
-        let route = node
-            .routes
+        let route = partition.signals.routes[node.outputs.clone()]
             .iter_mut()
             .find(|r| r.name == out)
             .ok_or_else(unknown)?;

@@ -67,27 +67,36 @@ impl RunReport {
         let mut components = Vec::new();
         for p in partitions {
             for n in &p.nodes {
-                let feeds = n.feeds.iter().filter_map(|f| match f {
-                    Feed::Ring(ring) => Some(ring),
-                    Feed::Direct | Feed::Unconnected => None,
-                });
+                let feeds = p.signals.feeds[n.inputs.clone()]
+                    .iter()
+                    .filter_map(|f| match f {
+                        Feed::Ring(ring) => Some(ring),
+                        Feed::Direct | Feed::Unconnected => None,
+                    });
                 components.push(ComponentReport {
                     id: n.id.clone(),
                     kind: n.kind.clone(),
                     rate: n.rate,
                     thread: p.name.clone().unwrap_or_else(|| "main".into()),
                     steps: n.stats.steps,
-                    step_ns: Percentiles::of(&n.stats.step_ns),
+                    step_ns: n
+                        .stats
+                        .step_ns
+                        .as_deref()
+                        .map(Percentiles::of)
+                        .unwrap_or_default(),
                     lateness_ns: n
                         .stats
                         .lateness_ns
-                        .as_ref()
+                        .as_deref()
                         .map(Percentiles::of)
                         .unwrap_or_default(),
                     overruns: n.stats.overruns,
                     rejected: n.stats.rejected,
                     lost: feeds.clone().map(|f| f.reader.lost).sum(),
-                    out_of_order: feeds.map(|f| p.buffers[f.buffer].out_of_order).sum(),
+                    out_of_order: feeds
+                        .map(|f| p.signals.buffers[f.buffer].out_of_order)
+                        .sum(),
                 });
             }
         }

@@ -5,12 +5,14 @@ use crate::stats::Histogram;
 #[derive(Clone, Debug, Default)]
 pub struct NodeStats {
     pub steps: u64,
-    /// Measured step times: every step in wall clock, a regular sample of them in sim clock. Boxed,
-    /// so that the nodes a tick loop walks stay small and close together.
-    pub step_ns: Box<Histogram>,
+    /// Measured step times: every step in wall clock, a regular sample of them in sim clock. Made
+    /// when the partition starts, after every component is built, so that the components' own memory
+    /// lies close together rather than between histograms; boxed, so that the nodes a tick loop walks
+    /// stay small.
+    pub step_ns: Option<Box<Histogram>>,
     /// Wall clock only (made when a wall-clock run starts): how late each step started after its
     /// scheduled instant.
-    pub lateness_ns: Option<Histogram>,
+    pub lateness_ns: Option<Box<Histogram>>,
     /// Wall clock only: steps that finished after the component's next tick was due.
     pub overruns: u64,
     /// Output samples refused because a value was NaN/infinite (or a bool port held neither 0 nor 1).
@@ -19,6 +21,8 @@ pub struct NodeStats {
 
 impl NodeStats {
     pub(crate) fn record_step(&mut self, ns: u64) {
-        self.step_ns.record(ns);
+        if let Some(h) = self.step_ns.as_deref_mut() {
+            h.record(ns);
+        }
     }
 }

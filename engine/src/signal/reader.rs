@@ -28,17 +28,23 @@ impl Reader {
         }
     }
 
-    /// Sets `input`'s value for the consumer tick at `t` from `buf`.
+    /// Sets `input`'s value (`values`, its channels) for the consumer tick at `t` from `buf`.
     #[inline]
-    pub(crate) fn read(&mut self, buf: &LinkBuffer, t: Time, input: &mut InputState) {
+    pub(crate) fn read(
+        &mut self,
+        buf: &LinkBuffer,
+        t: Time,
+        input: &mut InputState,
+        values: &mut [f64],
+    ) {
         if self.policy == Resample::Hold {
-            return self.hold(buf, t, input);
+            return self.hold(buf, t, input, values);
         }
         input.window_len = 0;
         input.new_samples = 0;
         let Some(newest) = buf.newest_at_or_before(t) else {
             if self.policy == Resample::Latest && buf.len > 0 {
-                self.take_latest(buf, input);
+                self.take_latest(buf, input, values);
             }
             return;
         };
@@ -53,22 +59,22 @@ impl Reader {
             input.new_samples = (newest_seq - self.seen.max(buf.seq(0) - 1)) as usize;
         }
         match self.policy {
-            Resample::Hold => set(input, buf.sample(newest), buf.time(newest)),
+            Resample::Hold => set(input, values, buf.sample(newest), buf.time(newest)),
             Resample::Latest => {
-                self.take_latest(buf, input);
+                self.take_latest(buf, input, values);
                 return;
             }
-            Resample::Linear => self.interpolate(buf, t, newest, input),
+            Resample::Linear => self.interpolate(buf, t, newest, input, values),
             Resample::Mean => {
                 if first_new <= newest {
                     let n = (newest + 1 - first_new) as f64;
-                    input.values.fill(0.0);
+                    values.fill(0.0);
                     for k in first_new..=newest {
-                        for (acc, v) in input.values.iter_mut().zip(buf.sample(k)) {
+                        for (acc, v) in values.iter_mut().zip(buf.sample(k)) {
                             *acc += v;
                         }
                     }
-                    input.values.iter_mut().for_each(|v| *v /= n);
+                    values.iter_mut().for_each(|v| *v /= n);
                     input.stamp = Some(buf.time(newest));
                 }
             }
@@ -87,7 +93,7 @@ impl Reader {
                 } else {
                     0
                 };
-                set(input, buf.sample(newest), buf.time(newest));
+                set(input, values, buf.sample(newest), buf.time(newest));
             }
         }
         self.seen = self.seen.max(newest_seq);
@@ -96,7 +102,7 @@ impl Reader {
     /// `hold`, the most common policy, on its own path: the newest sample at or before `t`, copied
     /// only when it is not the one the input already holds.
     #[inline]
-    fn hold(&mut self, buf: &LinkBuffer, t: Time, input: &mut InputState) {
+    fn hold(&mut self, buf: &LinkBuffer, t: Time, input: &mut InputState, values: &mut [f64]) {
         input.new_samples = 0;
         let Some(newest) = buf.newest_at_or_before(t) else {
             return;
@@ -105,18 +111,18 @@ impl Reader {
         if newest_seq > self.seen {
             input.new_samples = (newest_seq - self.seen.max(buf.seq(0) - 1)) as usize;
             self.seen = newest_seq;
-            set(input, buf.sample(newest), buf.time(newest));
+            set(input, values, buf.sample(newest), buf.time(newest));
         }
     }
 
-    fn take_latest(&mut self, buf: &LinkBuffer, input: &mut InputState) {
+    fn take_latest(&mut self, buf: &LinkBuffer, input: &mut InputState, values: &mut [f64]) {
         let newest = buf.len - 1;
         let seq = buf.seq(newest);
         if seq > self.seen {
             input.new_samples = (seq - self.seen.max(buf.seq(0) - 1)) as usize;
             self.seen = seq;
         }
-        set(input, buf.sample(newest), buf.time(newest));
+        set(input, values, buf.sample(newest), buf.time(newest));
     }
 
     fn first_unseen(&mut self, buf: &LinkBuffer) -> usize {
@@ -129,29 +135,30 @@ impl Reader {
     }
 
     /// `linear`: the producer signal evaluated at `t − T_p` between its bracketing samples.
-    fn interpolate(&self, buf: &LinkBuffer, t: Time, newest: usize, input: &mut InputState) {
+    fn interpolate(
+        &self,
+        buf: &LinkBuffer,
+        t: Time,
+        newest: usize,
+        input: &mut InputState,
+        values: &mut [f64],
+    ) {
         let tau = t.saturating_sub(self.producer_period);
         let stamp = buf.time(newest);
         let Some(k) = buf.newest_at_or_before(tau) else {
             // Not enough history yet: hold the oldest sample.
-            let values = buf.sample(0);
-            input.values.copy_from_slice(values);
+            values.copy_from_slice(buf.sample(0));
             input.stamp = Some(stamp);
             return;
         };
         if k >= newest {
             // The producer has fallen silent past τ: hold rather than extrapolate.
-            set(input, buf.sample(newest), stamp);
+            set(input, values, buf.sample(newest), stamp);
             return;
         }
         let (t0, t1) = (buf.time(k).as_nanos(), buf.time(k + 1).as_nanos());
         let w = (tau.as_nanos() - t0) as f64 / (t1 - t0) as f64;
-        for ((out, a), b) in input
-            .values
-            .iter_mut()
-            .zip(buf.sample(k))
-            .zip(buf.sample(k + 1))
-        {
+        for ((out, a), b) in values.iter_mut().zip(buf.sample(k)).zip(buf.sample(k + 1)) {
             *out = a + w * (b - a);
         }
         input.stamp = Some(stamp);
@@ -159,8 +166,8 @@ impl Reader {
 }
 
 #[inline]
-fn set(input: &mut InputState, values: &[f64], stamp: Time) {
-    super::copy_values(&mut input.values, values);
+fn set(input: &mut InputState, dst: &mut [f64], values: &[f64], stamp: Time) {
+    super::copy_values(dst, values);
     input.stamp = Some(stamp);
 }
 
@@ -187,7 +194,7 @@ mod tests {
             },
             doc: String::new(),
         };
-        InputState::new(&spec, None, window)
+        InputState::new(&spec, None, window, 0)
     }
 
     /// Reads at each consumer time in `at_ms`, pushing producer samples `(t_ms, value)` as their time comes.
@@ -195,6 +202,7 @@ mod tests {
         let mut buf = LinkBuffer::new(1, 16);
         let mut reader = Reader::new(policy, Span(period_ms * MS));
         let mut inp = input(1);
+        let mut inp_values = vec![0.0; 1];
         let mut next = 0;
         at_ms
             .iter()
@@ -204,8 +212,8 @@ mod tests {
                     buf.push(Time(samples[next].0 * MS), &[samples[next].1]);
                     next += 1;
                 }
-                reader.read(&buf, now, &mut inp);
-                inp.values[0]
+                reader.read(&buf, now, &mut inp, &mut inp_values);
+                inp_values[0]
             })
             .collect()
     }
@@ -262,23 +270,24 @@ mod tests {
         let mut buf = LinkBuffer::new(1, 8);
         let mut reader = Reader::new(Resample::Window, Span(MS));
         let mut inp = input(8);
+        let mut inp_values = vec![0.0; 1];
         for k in 0..3 {
             buf.push(Time(k * MS), &[k as f64]);
         }
-        reader.read(&buf, Time(2 * MS), &mut inp);
+        reader.read(&buf, Time(2 * MS), &mut inp, &mut inp_values);
         assert_eq!(inp.window_len, 3);
         assert_eq!(&inp.window_values[..3], &[0.0, 1.0, 2.0]);
         assert_eq!(&inp.window_times[..3], &[Time(0), Time(MS), Time(2 * MS)]);
         buf.push(Time(3 * MS), &[3.0]);
-        reader.read(&buf, Time(4 * MS), &mut inp);
+        reader.read(&buf, Time(4 * MS), &mut inp, &mut inp_values);
         assert_eq!(
             (inp.window_len, inp.window_values[0], inp.new_samples),
             (1, 3.0, 1)
         );
-        reader.read(&buf, Time(5 * MS), &mut inp);
+        reader.read(&buf, Time(5 * MS), &mut inp, &mut inp_values);
         assert_eq!((inp.window_len, inp.new_samples), (0, 0));
         assert_eq!(
-            inp.values[0], 3.0,
+            inp_values[0], 3.0,
             "the value of a window input is its newest sample"
         );
     }
@@ -289,9 +298,20 @@ mod tests {
         buf.push(Time(5 * MS), &[1.0]);
         buf.push(Time(15 * MS), &[2.0]);
         let (mut hold, mut latest) = (input(1), input(1));
-        Reader::new(Resample::Hold, Span(MS)).read(&buf, Time(10 * MS), &mut hold);
-        Reader::new(Resample::Latest, Span(MS)).read(&buf, Time(10 * MS), &mut latest);
-        assert_eq!((hold.values[0], latest.values[0]), (1.0, 2.0));
+        let (mut hold_values, mut latest_values) = ([0.0], [0.0]);
+        Reader::new(Resample::Hold, Span(MS)).read(
+            &buf,
+            Time(10 * MS),
+            &mut hold,
+            &mut hold_values,
+        );
+        Reader::new(Resample::Latest, Span(MS)).read(
+            &buf,
+            Time(10 * MS),
+            &mut latest,
+            &mut latest_values,
+        );
+        assert_eq!((hold_values[0], latest_values[0]), (1.0, 2.0));
     }
 
     #[test]
@@ -308,12 +328,13 @@ mod tests {
         let mut buf = LinkBuffer::new(1, 2);
         let mut reader = Reader::new(Resample::Mean, Span(MS));
         let mut inp = input(1);
+        let mut inp_values = vec![0.0; 1];
         for k in 0..5 {
             buf.push(Time(k * MS), &[k as f64]);
         }
-        reader.read(&buf, Time(5 * MS), &mut inp);
+        reader.read(&buf, Time(5 * MS), &mut inp, &mut inp_values);
         assert_eq!(reader.lost, 3);
-        assert_eq!(inp.values[0], 3.5);
+        assert_eq!(inp_values[0], 3.5);
     }
 
     #[test]
@@ -321,12 +342,13 @@ mod tests {
         let mut buf = LinkBuffer::new(1, 8);
         let mut reader = Reader::new(Resample::Hold, Span(4 * MS));
         let mut inp = input(1);
-        reader.read(&buf, Time(0), &mut inp);
+        let mut inp_values = vec![0.0; 1];
+        reader.read(&buf, Time(0), &mut inp, &mut inp_values);
         assert_eq!((inp.stamp, inp.new_samples), (None, 0));
         buf.push(Time(0), &[1.0]);
-        reader.read(&buf, Time(MS), &mut inp);
+        reader.read(&buf, Time(MS), &mut inp, &mut inp_values);
         assert_eq!((inp.stamp, inp.new_samples), (Some(Time(0)), 1));
-        reader.read(&buf, Time(2 * MS), &mut inp);
+        reader.read(&buf, Time(2 * MS), &mut inp, &mut inp_values);
         assert_eq!((inp.stamp, inp.new_samples), (Some(Time(0)), 0));
     }
 }

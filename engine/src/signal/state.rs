@@ -1,15 +1,21 @@
 //! Per-port state a component's [`crate::StepContext`] reads and writes, allocated once at build time.
+//! A port's values live in its partition's array of input or output values, at `at`.
 
 use crate::port::{InputMode, InputSpec, OutputSpec};
 use crate::time::{Span, Time};
 
-/// One input of a running component: its current resampled value and the block for window inputs.
+/// One input of a running component: where its current resampled value lies, its stamp, and the block
+/// for window inputs.
 #[derive(Clone, Debug)]
 pub struct InputState {
-    pub(crate) values: Vec<f64>,
+    /// The index of channel 0 in the partition's input values.
+    pub(crate) at: usize,
+    pub(crate) width: usize,
     pub(crate) stamp: Option<Time>,
     pub(crate) max_age: Option<Span>,
     pub(crate) connected: bool,
+    /// Whether its producer writes it directly (otherwise a connected input is read from a ring).
+    pub(crate) direct: bool,
     pub(crate) new_samples: usize,
     /// Samples a direct producer wrote since the last tick read this input.
     pub(crate) pending: usize,
@@ -23,6 +29,7 @@ impl InputState {
         spec: &InputSpec,
         max_age: Option<Span>,
         window_capacity: usize,
+        at: usize,
     ) -> InputState {
         let width = spec.ty.width;
         // Only a window input keeps a block of samples.
@@ -31,10 +38,12 @@ impl InputState {
             InputMode::Value => 0,
         };
         InputState {
-            values: vec![0.0; width],
+            at,
+            width,
             stamp: None,
             max_age,
             connected: false,
+            direct: false,
             new_samples: 0,
             pending: 0,
             window_times: vec![Time::ZERO; window_capacity],
@@ -44,17 +53,21 @@ impl InputState {
     }
 }
 
-/// One output of a running component: the values written this tick and whether to publish them.
+/// One output of a running component: where the values written this tick lie, and whether to publish
+/// them.
 #[derive(Clone, Debug)]
 pub struct OutputState {
-    pub(crate) values: Vec<f64>,
+    /// The index of channel 0 in the partition's output values.
+    pub(crate) at: usize,
+    pub(crate) width: usize,
     pub(crate) publish: bool,
 }
 
 impl OutputState {
-    pub(crate) fn new(spec: &OutputSpec) -> OutputState {
+    pub(crate) fn new(spec: &OutputSpec, at: usize) -> OutputState {
         OutputState {
-            values: vec![0.0; spec.ty.width],
+            at,
+            width: spec.ty.width,
             publish: true,
         }
     }

@@ -1,4 +1,7 @@
-//! One scheduler thread: its components in execution order, the links into them, and the tick loop.
+//! One scheduler thread: its components in execution order, the signals between them, and the tick
+//! loop.
+
+mod signals;
 
 use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -8,59 +11,17 @@ use std::time::Instant;
 
 use crate::component::guard::panic_message;
 use crate::component::{Component, StartContext, StepContext};
-use crate::port::{ElemType, InputSpec, PortList};
+use crate::port::{InputSpec, PortList};
 use crate::runtime::clock::WallClock;
 use crate::runtime::error::RunError;
 use crate::runtime::gate::StartGate;
 use crate::runtime::stats::NodeStats;
-use crate::signal::{copy_values, InputState, LinkBuffer, OutputState, Reader};
 use crate::time::{ClockMode, Rate, Span, TickClock, Time};
-use crate::transport::{Inbound, Outbound};
+
+pub(crate) use signals::{Feed, RingFeed, Route, Signals, Sink};
 
 /// In simulated time, the step time of one tick in this many is measured for the run summary.
 pub(crate) const SIM_TIMING_EVERY: u64 = 8;
-
-/// Where an input's samples come from.
-pub(crate) enum Feed {
-    /// Nothing: an optional input left unconnected.
-    Unconnected,
-    /// Its producer, on this thread, writes each valid sample straight into the input as it publishes
-    /// (a `hold` link within one partition). Every sample such a producer publishes is stamped at or
-    /// before the consumer's current instant, so the newest one is exactly what `hold` would take from
-    /// a ring; the ring and its reader are skipped.
-    Direct,
-    /// A ring of this partition's, read with the link's policy.
-    Ring(RingFeed),
-}
-
-/// A link read from a ring of samples.
-pub(crate) struct RingFeed {
-    /// Index into the partition's buffers.
-    pub buffer: usize,
-    pub reader: Reader,
-    /// Index into the partition's inbound links, when the producer is on another thread or host.
-    pub inbound: Option<usize>,
-    pub feedback: bool,
-}
-
-/// Where an output's samples go.
-pub(crate) enum Sink {
-    /// A buffer of this partition (producer and consumer on the same thread).
-    Local(usize),
-    /// An input of this partition, by index into its `inputs` ([`Feed::Direct`]).
-    Direct(usize),
-    /// Another thread, another host, or a tap.
-    Out(Box<dyn Outbound>),
-}
-
-/// What the executor knows of one output besides the values the component writes.
-pub(crate) struct Route {
-    pub name: String,
-    pub elem: ElemType,
-    /// Whether a rejected sample has been logged already.
-    pub warned: bool,
-    pub sinks: Vec<Sink>,
-}
 
 pub(crate) struct Node {
     pub id: String,
@@ -69,13 +30,10 @@ pub(crate) struct Node {
     pub component: Box<dyn Component>,
     /// The next tick to run and its time.
     pub clock: TickClock,
-    /// Where the states its context reads lie in the partition's `inputs`, one per input, beside
-    /// where each input's samples come from.
+    /// Where its inputs (their states and feeds) lie in the partition's signals.
     pub inputs: Range<usize>,
-    pub feeds: Vec<Feed>,
-    /// What the component's context writes, one per output, beside where each output's samples go.
-    pub outputs: Vec<OutputState>,
-    pub routes: Vec<Route>,
+    /// Where its outputs (their states and routes) lie in the partition's signals.
+    pub outputs: Range<usize>,
     pub stats: NodeStats,
 }
 
@@ -83,11 +41,7 @@ pub(crate) struct Partition {
     pub name: Option<String>,
     /// In execution order.
     pub nodes: Vec<Node>,
-    /// Every node's input states, node after node in execution order (so that a tick walks them
-    /// front to back), each node's in declaration order.
-    pub inputs: Vec<InputState>,
-    pub buffers: Vec<LinkBuffer>,
-    pub inbound: Vec<Box<dyn Inbound>>,
+    pub signals: Signals,
     /// Times steps from the CPU's time-stamp counter.
     pub timer: quanta::Clock,
     /// The graph time of the instant the loop is at, in ns, for progress reports from other threads.
@@ -103,9 +57,7 @@ impl Partition {
         Partition {
             name,
             nodes: Vec::new(),
-            inputs: Vec::new(),
-            buffers: Vec::new(),
-            inbound: Vec::new(),
+            signals: Signals::default(),
             timer: quanta::Clock::new(),
             reached: Arc::new(AtomicU64::new(0)),
             late_max: Arc::new(AtomicU64::new(0)),
@@ -123,40 +75,34 @@ impl Partition {
         component: Box<dyn Component>,
         ports: &PortList,
     ) -> usize {
-        let start = self.inputs.len();
-        self.inputs.extend(
-            ports
-                .inputs
-                .iter()
-                .map(|spec| InputState::new(spec, None, 1)),
-        );
+        let (inputs, outputs) = self.signals.add_ports(ports);
         self.nodes.push(Node {
             id,
             kind,
             rate,
             component,
             clock: TickClock::new(rate),
-            inputs: start..self.inputs.len(),
-            feeds: ports.inputs.iter().map(|_| Feed::Unconnected).collect(),
-            outputs: ports.outputs.iter().map(OutputState::new).collect(),
-            routes: ports
-                .outputs
-                .iter()
-                .map(|spec| Route {
-                    name: spec.name.clone(),
-                    elem: spec.ty.elem,
-                    warned: false,
-                    sinks: Vec::new(),
-                })
-                .collect(),
+            inputs,
+            outputs,
             stats: NodeStats::default(),
         });
         self.nodes.len() - 1
     }
 
-    /// The index in `inputs` of input `i` of node `node`.
+    /// The index in the signals of input `i` of node `node`.
     pub(crate) fn input_slot(&self, node: usize, i: usize) -> usize {
         self.nodes[node].inputs.start + i
+    }
+
+    /// The index in the signals of output `o` of node `node`.
+    pub(crate) fn output_slot(&self, node: usize, o: usize) -> usize {
+        self.nodes[node].outputs.start + o
+    }
+
+    /// Where output `o` of node `node` goes.
+    pub(crate) fn route_mut(&mut self, node: usize, o: usize) -> &mut Route {
+        let slot = self.output_slot(node, o);
+        &mut self.signals.routes[slot]
     }
 
     /// Feeds input `i` (declared as `spec`) of node `node` from `feed`, with the link's `max_age` and
@@ -170,11 +116,8 @@ impl Partition {
         max_age: Option<Span>,
         capacity: usize,
     ) {
-        let mut state = InputState::new(spec, max_age, capacity);
-        state.connected = true;
         let slot = self.input_slot(node, i);
-        self.inputs[slot] = state;
-        self.nodes[node].feeds[i] = feed;
+        self.signals.connect(slot, spec, feed, max_age, capacity);
     }
 
     /// Starts every component, waits until every other partition has started its own (`all_started`,
@@ -212,6 +155,9 @@ impl Partition {
 
     pub(crate) fn start(&mut self, clock: ClockMode) -> Result<(), RunError> {
         for node in &mut self.nodes {
+            node.stats.step_ns.get_or_insert_with(Box::default);
+        }
+        for node in &mut self.nodes {
             let mut ctx = StartContext {
                 id: &node.id,
                 rate: node.rate,
@@ -235,7 +181,8 @@ impl Partition {
     pub(crate) fn stop(&mut self) -> Result<(), RunError> {
         let mut first_err = None;
         for node in &mut self.nodes {
-            for sink in node.routes.iter_mut().flat_map(|r| r.sinks.iter_mut()) {
+            let routes = &mut self.signals.routes[node.outputs.clone()];
+            for sink in routes.iter_mut().flat_map(|r| r.sinks.iter_mut()) {
                 if let Sink::Out(out) = sink {
                     out.watermark(Time(u64::MAX));
                 }
@@ -318,24 +265,15 @@ impl Partition {
         clock: WallClock,
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
-        let Partition {
-            nodes,
-            inputs,
-            buffers,
-            inbound,
-            timer,
-            late_max,
-            late_seen,
-            ..
-        } = self;
-        let node = &mut nodes[k];
-        node.read_inputs::<WALL>(inputs, buffers, inbound, now, abort)?;
-        let finished = node.step::<WALL>(inputs, now, clock, timer)?;
+        let node = &mut self.nodes[k];
+        let signals = &mut self.signals;
+        signals.read_inputs(node.inputs.clone(), now, !WALL, abort)?;
+        let finished = node.step::<WALL>(signals, now, clock, &self.timer)?;
         if WALL {
             if let Some(late) = node.stats.lateness_ns.as_ref().map(|h| h.max()) {
-                if late > *late_seen {
-                    *late_seen = late;
-                    late_max.store(late, Ordering::Relaxed);
+                if late > self.late_seen {
+                    self.late_seen = late;
+                    self.late_max.store(late, Ordering::Relaxed);
                 }
             }
         }
@@ -344,7 +282,8 @@ impl Partition {
         if WALL && finished.is_some_and(|f| f > clock.instant_of(next)) {
             node.stats.overruns += 1;
         }
-        node.publish(inputs, buffers, now, next)
+        node.stats.rejected += signals.publish(node.outputs.clone(), &node.id, now, next)?;
+        Ok(())
     }
 }
 
@@ -358,39 +297,6 @@ impl Node {
         }
     }
 
-    /// Brings every input's value up to `now`: a direct input has been written by its producer
-    /// already; otherwise samples arrived from other threads or hosts are moved into their buffers,
-    /// then each buffer is read with its link's policy.
-    #[inline]
-    fn read_inputs<const WALL: bool>(
-        &mut self,
-        inputs: &mut [InputState],
-        buffers: &mut [LinkBuffer],
-        inbound: &mut [Box<dyn Inbound>],
-        now: Time,
-        abort: &AtomicBool,
-    ) -> Result<(), RunError> {
-        let states = &mut inputs[self.inputs.clone()];
-        for (input, feed) in states.iter_mut().zip(self.feeds.iter_mut()) {
-            match feed {
-                Feed::Unconnected => {}
-                Feed::Direct => input.new_samples = std::mem::take(&mut input.pending),
-                Feed::Ring(feed) => {
-                    let buf = &mut buffers[feed.buffer];
-                    if let Some(j) = feed.inbound {
-                        // All samples stamped at or before `now` (before `now` on a feedback link).
-                        let until = if feed.feedback { now } else { Time(now.0 + 1) };
-                        inbound[j]
-                            .sync(buf, until, !WALL, abort)
-                            .map_err(|_| RunError::Aborted)?;
-                    }
-                    feed.reader.read(buf, now, input);
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// Runs the component's step, caught and (when measured) timed; in wall clock returns when it
     /// finished.
     ///
@@ -400,7 +306,7 @@ impl Node {
     #[inline]
     fn step<const WALL: bool>(
         &mut self,
-        inputs: &[InputState],
+        signals: &mut Signals,
         now: Time,
         clock: WallClock,
         timer: &quanta::Clock,
@@ -415,8 +321,10 @@ impl Node {
             now,
             tick,
             rate: self.rate,
-            inputs: &inputs[self.inputs.clone()],
-            outputs: &mut self.outputs,
+            inputs: &signals.inputs[self.inputs.clone()],
+            input_values: &signals.input_values,
+            outputs: &mut signals.outputs[self.outputs.clone()],
+            output_values: &mut signals.output_values,
         };
         let t0 = if timed { timer.raw() } else { 0 };
         let result = self.component.step(&mut ctx);
@@ -441,65 +349,5 @@ impl Node {
             at,
             source,
         }
-    }
-
-    /// Publishes what the step wrote: valid samples to every sink, a watermark to every outbound one.
-    #[inline]
-    fn publish(
-        &mut self,
-        inputs: &mut [InputState],
-        buffers: &mut [LinkBuffer],
-        now: Time,
-        next: Time,
-    ) -> Result<(), RunError> {
-        for (out, route) in self.outputs.iter_mut().zip(self.routes.iter_mut()) {
-            let publish = std::mem::replace(&mut out.publish, true);
-            let valid = publish && valid(route.elem, &out.values);
-            if publish && !valid {
-                self.stats.rejected += 1;
-                if !route.warned {
-                    route.warned = true;
-                    warn_rejected(&self.id, &route.name, now, &out.values);
-                }
-            }
-            for sink in &mut route.sinks {
-                match sink {
-                    Sink::Direct(j) if valid => {
-                        let input = &mut inputs[*j];
-                        copy_values(&mut input.values, &out.values);
-                        input.stamp = Some(now);
-                        input.pending += 1;
-                    }
-                    Sink::Local(b) if valid => {
-                        buffers[*b].push(now, &out.values);
-                    }
-                    Sink::Out(tx) => {
-                        if valid {
-                            tx.send(now, &out.values).map_err(|_| RunError::Aborted)?;
-                        }
-                        tx.watermark(next);
-                    }
-                    Sink::Direct(_) | Sink::Local(_) => {}
-                }
-            }
-        }
-        Ok(())
-    }
-}
-
-#[cold]
-fn warn_rejected(id: &str, output: &str, now: Time, values: &[f64]) {
-    tracing::warn!(
-        component = %id,
-        "output `{output}` produced {values:?} at {now}; the sample is dropped (consumers keep the previous value) and further ones are counted in the run summary",
-    );
-}
-
-/// Whether values may be published on a port of element type `elem`: finite numbers, and for a bool
-/// port exactly 0 or 1.
-fn valid(elem: ElemType, values: &[f64]) -> bool {
-    match elem {
-        ElemType::F64 => values.iter().all(|v| v.is_finite()),
-        ElemType::Bool => values.iter().all(|v| *v == 0.0 || *v == 1.0),
     }
 }
