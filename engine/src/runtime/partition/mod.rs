@@ -1,6 +1,7 @@
 //! One scheduler thread: its components in execution order, the signals between them, and the tick
 //! loop.
 
+mod prefetch;
 mod signals;
 
 use std::ops::Range;
@@ -22,6 +23,9 @@ pub(crate) use signals::{Feed, RingFeed, Route, Signals, Sink};
 
 /// In simulated time, the step time of one tick in this many is measured for the run summary.
 pub(crate) const SIM_TIMING_EVERY: u64 = 8;
+
+/// How many nodes ahead of the one stepping the tick loop asks for a component's memory.
+const PREFETCH_AHEAD: usize = 8;
 
 pub(crate) struct Node {
     pub id: String,
@@ -245,6 +249,9 @@ impl Partition {
             // One pass steps the components due now and finds the next instant.
             let mut next = Time(u64::MAX);
             for k in 0..self.nodes.len() {
+                if let Some(ahead) = self.nodes.get(k + PREFETCH_AHEAD) {
+                    prefetch::prefetch(&*ahead.component);
+                }
                 if self.nodes[k].clock.time() == now {
                     *stepping = (k, now);
                     self.step_node::<WALL>(k, now, clock, abort)?;
