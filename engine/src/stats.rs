@@ -4,9 +4,9 @@
 //! A [`Histogram`] of nanoseconds counts values in log-linear buckets: exact below 16 ns, then 16
 //! buckets per octave (each 1/16 of an octave wide, so a percentile is within 6.25 % of the value it
 //! stands for) up to 2⁴¹ ns (about 37 minutes; longer values count in the top bucket). It is a fixed
-//! array of 608 counters (2.4 KiB), allocated once; recording is a leading-zero count, a shift and an
-//! increment. The count, sum, minimum and maximum are kept exactly, so the mean and the maximum are
-//! exact.
+//! array of 608 counters (2.4 KiB) held inline (box it where it is kept, so that recording reaches one
+//! allocation); recording is a leading-zero count, a shift and an increment. The count, sum, minimum
+//! and maximum are kept exactly, so the mean and the maximum are exact.
 
 /// Octaves of 16 buckets above the 16 exact ones: values up to 2^(4 + OCTAVES) ns.
 const OCTAVES: usize = 37;
@@ -15,7 +15,8 @@ const BUCKETS: usize = 16 + 16 * OCTAVES;
 /// Counts of nanosecond values in log-linear buckets (see the module docs).
 #[derive(Clone)]
 pub struct Histogram {
-    counts: Box<[u32; BUCKETS]>,
+    /// Inline, so that recording touches one allocation (the caller boxes the whole histogram).
+    counts: [u32; BUCKETS],
     count: u64,
     sum: u128,
     max: u64,
@@ -58,7 +59,7 @@ fn bucket_top(b: usize) -> u64 {
 impl Histogram {
     pub fn new() -> Histogram {
         Histogram {
-            counts: Box::new([0; BUCKETS]),
+            counts: [0; BUCKETS],
             count: 0,
             sum: 0,
             max: 0,

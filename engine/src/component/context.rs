@@ -283,11 +283,17 @@ impl<'a> StepContext<'a> {
     /// The block of samples that reached a window input since the previous tick, oldest first.
     pub fn window(&self, input: WindowInput) -> Window<'_> {
         let state = &self.inputs[input.0];
-        let n = state.window_len;
-        Window {
-            width: state.width,
-            times: &state.window_times[..n],
-            values: &state.window_values[..n * state.width],
+        match state.window.as_deref() {
+            Some(block) => Window {
+                width: state.width,
+                times: &block.times[..block.len],
+                values: &block.values[..block.len * state.width],
+            },
+            None => Window {
+                width: state.width,
+                times: &[],
+                values: &[],
+            },
         }
     }
     /// The time stamp of the newest producer sample behind `input`'s value.

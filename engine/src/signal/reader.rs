@@ -3,7 +3,7 @@
 
 use super::buffer::LinkBuffer;
 use super::policy::Resample;
-use super::state::InputState;
+use super::state::{Block, InputState};
 use crate::time::{Span, Time};
 
 /// The consumer side of one link: its policy and how far it has read.
@@ -40,7 +40,9 @@ impl Reader {
         if self.policy == Resample::Hold {
             return self.hold(buf, t, input, values);
         }
-        input.window_len = 0;
+        if let Some(block) = input.window.as_deref_mut() {
+            block.len = 0;
+        }
         input.new_samples = 0;
         let Some(newest) = buf.newest_at_or_before(t) else {
             if self.policy == Resample::Latest && buf.len > 0 {
@@ -56,7 +58,7 @@ impl Reader {
             _ => 0,
         };
         if newest_seq > self.seen {
-            input.new_samples = (newest_seq - self.seen.max(buf.seq(0) - 1)) as usize;
+            input.new_samples = new_count(newest_seq, self.seen, buf);
         }
         match self.policy {
             Resample::Hold => set(input, values, buf.sample(newest), buf.time(newest)),
@@ -79,20 +81,9 @@ impl Reader {
                 }
             }
             Resample::Window => {
-                let cap = input.window_times.len();
-                let w = buf.width;
-                // Keep the newest `cap` samples if more arrived than the block holds.
-                let start = first_new.max((newest + 1).saturating_sub(cap));
-                self.lost += (start - first_new.min(start)) as u64;
-                for (j, k) in (start..=newest).enumerate() {
-                    input.window_times[j] = buf.time(k);
-                    input.window_values[j * w..(j + 1) * w].copy_from_slice(buf.sample(k));
+                if let Some(block) = input.window.as_deref_mut() {
+                    self.lost += take_block(block, buf, first_new, newest);
                 }
-                input.window_len = if first_new <= newest {
-                    newest + 1 - start
-                } else {
-                    0
-                };
                 set(input, values, buf.sample(newest), buf.time(newest));
             }
         }
@@ -109,7 +100,7 @@ impl Reader {
         };
         let newest_seq = buf.seq(newest);
         if newest_seq > self.seen {
-            input.new_samples = (newest_seq - self.seen.max(buf.seq(0) - 1)) as usize;
+            input.new_samples = new_count(newest_seq, self.seen, buf);
             self.seen = newest_seq;
             set(input, values, buf.sample(newest), buf.time(newest));
         }
@@ -119,7 +110,7 @@ impl Reader {
         let newest = buf.len - 1;
         let seq = buf.seq(newest);
         if seq > self.seen {
-            input.new_samples = (seq - self.seen.max(buf.seq(0) - 1)) as usize;
+            input.new_samples = new_count(seq, self.seen, buf);
             self.seen = seq;
         }
         set(input, values, buf.sample(newest), buf.time(newest));
@@ -163,6 +154,31 @@ impl Reader {
         }
         input.stamp = Some(stamp);
     }
+}
+
+/// Fills `block` with samples `first_new..=newest` of `buf`, the newest that fit if more arrived than
+/// it holds; how many did not fit.
+fn take_block(block: &mut Block, buf: &LinkBuffer, first_new: usize, newest: usize) -> u64 {
+    let cap = block.times.len();
+    let w = buf.width;
+    let start = first_new.max((newest + 1).saturating_sub(cap));
+    for (j, k) in (start..=newest).enumerate() {
+        block.times[j] = buf.time(k);
+        block.values[j * w..(j + 1) * w].copy_from_slice(buf.sample(k));
+    }
+    block.len = if first_new <= newest {
+        newest + 1 - start
+    } else {
+        0
+    };
+    (start - first_new.min(start)) as u64
+}
+
+/// How many samples up to sequence number `newest_seq` a reader that has seen up to `seen` has not
+/// seen, of those `buf` still holds.
+#[inline]
+fn new_count(newest_seq: u64, seen: u64, buf: &LinkBuffer) -> u32 {
+    u32::try_from(newest_seq - seen.max(buf.seq(0) - 1)).unwrap_or(u32::MAX)
 }
 
 #[inline]
@@ -275,17 +291,17 @@ mod tests {
             buf.push(Time(k * MS), &[k as f64]);
         }
         reader.read(&buf, Time(2 * MS), &mut inp, &mut inp_values);
-        assert_eq!(inp.window_len, 3);
-        assert_eq!(&inp.window_values[..3], &[0.0, 1.0, 2.0]);
-        assert_eq!(&inp.window_times[..3], &[Time(0), Time(MS), Time(2 * MS)]);
+        let block = inp.window.as_deref().expect("a window input has a block");
+        assert_eq!(block.len, 3);
+        assert_eq!(&block.values[..3], &[0.0, 1.0, 2.0]);
+        assert_eq!(&block.times[..3], &[Time(0), Time(MS), Time(2 * MS)]);
         buf.push(Time(3 * MS), &[3.0]);
         reader.read(&buf, Time(4 * MS), &mut inp, &mut inp_values);
-        assert_eq!(
-            (inp.window_len, inp.window_values[0], inp.new_samples),
-            (1, 3.0, 1)
-        );
+        let block = inp.window.as_deref().expect("a window input has a block");
+        assert_eq!((block.len, block.values[0], inp.new_samples), (1, 3.0, 1));
         reader.read(&buf, Time(5 * MS), &mut inp, &mut inp_values);
-        assert_eq!((inp.window_len, inp.new_samples), (0, 0));
+        let block = inp.window.as_deref().expect("a window input has a block");
+        assert_eq!((block.len, inp.new_samples), (0, 0));
         assert_eq!(
             inp_values[0], 3.0,
             "the value of a window input is its newest sample"

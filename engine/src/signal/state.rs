@@ -16,12 +16,20 @@ pub struct InputState {
     pub(crate) connected: bool,
     /// Whether its producer writes it directly (otherwise a connected input is read from a ring).
     pub(crate) direct: bool,
-    pub(crate) new_samples: usize,
+    pub(crate) new_samples: u32,
     /// Samples a direct producer wrote since the last tick read this input.
-    pub(crate) pending: usize,
-    pub(crate) window_times: Vec<Time>,
-    pub(crate) window_values: Vec<f64>,
-    pub(crate) window_len: usize,
+    pub(crate) pending: u32,
+    /// A window input's block (boxed, so that the states a tick walks stay one cache line or so).
+    pub(crate) window: Option<Box<Block>>,
+}
+
+/// The samples a window input received since the previous tick: `len` of them, oldest first, in room
+/// for the link's capacity.
+#[derive(Clone, Debug)]
+pub(crate) struct Block {
+    pub(crate) times: Vec<Time>,
+    pub(crate) values: Vec<f64>,
+    pub(crate) len: usize,
 }
 
 impl InputState {
@@ -33,9 +41,13 @@ impl InputState {
     ) -> InputState {
         let width = spec.ty.width;
         // Only a window input keeps a block of samples.
-        let window_capacity = match spec.mode {
-            InputMode::Window => window_capacity,
-            InputMode::Value => 0,
+        let window = match spec.mode {
+            InputMode::Window => Some(Box::new(Block {
+                times: vec![Time::ZERO; window_capacity],
+                values: vec![0.0; window_capacity * width],
+                len: 0,
+            })),
+            InputMode::Value => None,
         };
         InputState {
             at,
@@ -46,9 +58,7 @@ impl InputState {
             direct: false,
             new_samples: 0,
             pending: 0,
-            window_times: vec![Time::ZERO; window_capacity],
-            window_values: vec![0.0; window_capacity * width],
-            window_len: 0,
+            window,
         }
     }
 }

@@ -207,7 +207,7 @@ impl Signals {
                     let to = &mut self.input_values[input.at..input.at + input.width];
                     copy_values(to, values);
                     input.stamp = Some(now);
-                    input.pending += 1;
+                    input.pending = input.pending.saturating_add(1);
                 }
             }
             let has_sinks = !route.sinks.is_empty();
