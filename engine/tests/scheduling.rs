@@ -279,6 +279,75 @@ fn thread_groups_give_the_same_bits_as_one_thread_in_sim_time() {
     );
 }
 
+/// `hold` links at every rate ratio, from a producer that sometimes publishes nothing valid, and a
+/// `hold` feedback link: on one thread the producer writes its consumers' inputs directly; on
+/// separate threads the samples go through channels and rings.
+const HOLDS: &str = r#"
+[graph]
+name = "holds"
+duration = "100 ms"
+[components.ramp]
+kind = "test.ramp"
+rate = "1 kHz"
+GROUP_A
+[components.nan]
+kind = "test.nan"
+rate = "1 kHz"
+GROUP_A
+[components.down]
+kind = "test.probe"
+rate = "300 Hz"
+inputs.in = { from = "ramp.out", resample = "hold" }
+[components.same]
+kind = "test.probe"
+rate = "1 kHz"
+inputs.in = "nan.out"
+[components.up]
+kind = "test.probe"
+rate = "2.5 kHz"
+inputs.in = "ramp.out"
+[components.loop]
+kind = "test.pass"
+rate = "400 Hz"
+inputs.in = "ramp.out"
+inputs.aux = { from = "loop.out", feedback = true }
+"#;
+
+/// Every sample of the probes and of the feedback loop, with its stamp.
+fn hold_outputs(text: &str) -> Vec<(Time, Vec<f64>)> {
+    let mut rt = runtime(text);
+    let taps = ["down.out", "same.out", "up.out", "loop.out"].map(|p| rt.tap(p).unwrap());
+    run(rt);
+    taps.iter().flat_map(|t| t.samples()).collect()
+}
+
+#[test]
+fn a_hold_link_on_one_thread_delivers_what_a_ring_between_threads_does() {
+    let direct = hold_outputs(&HOLDS.replace("GROUP_A", ""));
+    let rings = hold_outputs(&HOLDS.replace("GROUP_A", "group = \"acquisition\""));
+    assert_eq!(direct.len(), 30 + 100 + 250 + 40);
+    assert_eq!(direct, rings);
+    // And what they deliver is `hold`'s: at 300 Hz the newest 1 kHz sample, always new.
+    let ms = |x: f64| (x * 1e3).round() as u64;
+    let (t, down) = &direct[5];
+    assert_eq!(
+        (ms(down[0]), ms(down[1]), down[2]),
+        (t.as_nanos() / 1_000_000, t.as_nanos() / 1_000_000, 1.0)
+    );
+    // At 1 kHz from a producer whose every third sample is NaN: the previous value, not new.
+    let same = |k: usize| direct[30 + k].1.clone();
+    assert_eq!(same(1), vec![1.0, 0.001, 1.0]);
+    assert_eq!(
+        same(2),
+        vec![1.0, 0.001, 0.0],
+        "a refused sample leaves the last one"
+    );
+    assert_eq!(same(3), vec![3.0, 0.003, 1.0]);
+    // At 2.5 kHz: new only at the first tick after each 1 kHz sample.
+    let news: Vec<f64> = (0..5).map(|k| direct[130 + k].1[2]).collect();
+    assert_eq!(news, [1.0, 0.0, 0.0, 1.0, 0.0]);
+}
+
 #[test]
 fn a_kind_that_asks_for_its_own_thread_gets_one_unless_the_graph_names_a_group() {
     let text = |group: &str| {

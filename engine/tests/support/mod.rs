@@ -231,6 +231,40 @@ impl ComponentKind for NanEveryThird {
     }
 }
 
+/// `test.probe`: what its input looks like at each tick, as `[value, stamp in s (−1 before any sample),
+/// has_new (0 or 1)]`.
+pub struct Probe {
+    ports: (Input, Output),
+}
+impl Component for Probe {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
+        let (input, out) = self.ports;
+        let stamp = ctx.stamp(input).map_or(-1.0, |t| t.as_secs_f64());
+        let seen = [
+            ctx.scalar(input),
+            stamp,
+            f64::from(u8::from(ctx.has_new(input))),
+        ];
+        ctx.write(out, &seen);
+        Ok(())
+    }
+}
+impl ComponentKind for Probe {
+    type Params = NoParams;
+    type Ports = (Input, Output);
+    const KIND: &'static str = "test.probe";
+    const DOC: &'static str = "Reports its input's value, stamp and whether it is new.";
+    fn declare(_: &NoParams, cx: &mut DeclareContext<'_>) -> Result<(Input, Output), BuildError> {
+        Ok((
+            cx.input("in", 1, "x"),
+            cx.output("out", 3, "value, stamp [s], has_new"),
+        ))
+    }
+    fn build(_: &NoParams, ports: (Input, Output), _: &BuildEnv) -> Result<Self, BuildError> {
+        Ok(Probe { ports })
+    }
+}
+
 /// `test.panicky`: panics where `panic_in` says (`declare`, `build`, `start`, `step`, `stop`), as a
 /// buggy kind would; also declares `width` channels on its output (to test the engine's port checks).
 pub struct Panicky {
@@ -300,6 +334,7 @@ pub fn registry() -> Registry {
     r.register::<Panicky>().unwrap();
     r.register::<StopProbe>().unwrap();
     r.register::<Aloof>().unwrap();
+    r.register::<Probe>().unwrap();
     r
 }
 
