@@ -18,6 +18,7 @@ pub mod body;
 mod check;
 pub mod muscles;
 pub mod protocol;
+mod protocol_params;
 
 use myoflow_engine::{
     BuildEnv, BuildError, Component, ComponentError, ComponentKind, DeclareContext, Output, Rate,
