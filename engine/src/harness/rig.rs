@@ -72,8 +72,8 @@ impl Rig {
     /// Records every sample output `port` of node `node` publishes, under `name`.
     pub fn record_output(&mut self, name: String, node: usize, port: usize, spec: OutputSpec) {
         let tap = Tap::new();
-        let route = self.partition.route_mut(node, port);
-        route.sinks.push(Sink::Out(Box::new(tap.outbound())));
+        self.partition
+            .add_sink(node, port, Sink::Out(Box::new(tap.outbound())));
         self.outputs.push(RecordedOutput { name, spec, tap });
     }
 
@@ -233,7 +233,7 @@ impl Rig {
     }
 
     pub fn rejected(&self) -> u64 {
-        self.partition.nodes.iter().map(|n| n.stats.rejected).sum()
+        self.partition.about.iter().map(|a| a.stats.rejected).sum()
     }
 }
 

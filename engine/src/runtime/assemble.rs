@@ -234,13 +234,11 @@ impl<'a> Assembly<'a> {
                 let inbound = &mut self.partitions[cg].signals.inbound;
                 inbound.push(Box::new(rx));
                 let at = inbound.len() - 1;
-                let route = self.partitions[pg].route_mut(ps, link.from.port);
-                route.sinks.push(Sink::Out(Box::new(tx)));
+                self.partitions[pg].add_sink(ps, link.from.port, Sink::Out(Box::new(tx)));
                 Some(at)
             }
             Some((pg, ps)) => {
-                let route = self.partitions[pg].route_mut(ps, link.from.port);
-                route.sinks.push(Sink::Local(buffer));
+                self.partitions[pg].add_sink(ps, link.from.port, Sink::Local(buffer));
                 None
             }
             None => {

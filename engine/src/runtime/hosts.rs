@@ -47,7 +47,7 @@ pub(super) fn publish_outputs(
                 port: o,
             };
             match topic(graph, r, host).and_then(|t| net.publisher(&t)) {
-                Ok(out) => partitions[g].route_mut(s, o).sinks.push(Sink::Out(out)),
+                Ok(out) => partitions[g].add_sink(s, o, Sink::Out(out)),
                 Err(e) => errors.push(GraphError::Network {
                     at: decl.at.clone(),
                     host: host.into(),

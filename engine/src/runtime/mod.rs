@@ -183,18 +183,19 @@ impl Runtime {
         let partition = self
             .partitions
             .iter_mut()
-            .find(|p| p.nodes.iter().any(|n| n.id == id))
+            .find(|p| p.about.iter().any(|a| a.id == id))
             .ok_or_else(unknown)?;
         let node = partition
-            .nodes
+            .about
             .iter()
-            .find(|n| n.id == id)
+            .position(|a| a.id == id)
             .ok_or_else(unknown)?;
-        let route = partition.signals.routes[node.outputs.clone()]
-            .iter_mut()
-            .find(|r| r.name == out)
+        let outputs = partition.nodes[node].outputs();
+        let port = partition.signals.routes[outputs]
+            .iter()
+            .position(|r| r.name == out)
             .ok_or_else(unknown)?;
-        route.sinks.push(Sink::Out(sink));
+        partition.add_sink(node, port, Sink::Out(sink));
         Ok(())
     }
 
@@ -202,8 +203,8 @@ impl Runtime {
     pub fn components(&self) -> Vec<(String, String)> {
         self.partitions
             .iter()
-            .flat_map(|p| p.nodes.iter())
-            .map(|n| (n.id.clone(), n.kind.clone()))
+            .flat_map(|p| p.about.iter())
+            .map(|a| (a.id.clone(), a.kind.clone()))
             .collect()
     }
 

@@ -66,33 +66,31 @@ impl RunReport {
     ) -> RunReport {
         let mut components = Vec::new();
         for p in partitions {
-            for n in &p.nodes {
-                let feeds = p.signals.feeds[n.inputs.clone()]
-                    .iter()
-                    .filter_map(|f| match f {
-                        Feed::Ring(ring) => Some(ring),
-                        Feed::Direct | Feed::Unconnected => None,
-                    });
+            for (n, about) in p.nodes.iter().zip(&p.about) {
+                let feeds = p.signals.feeds[n.inputs()].iter().filter_map(|f| match f {
+                    Feed::Ring(ring) => Some(ring),
+                    Feed::Direct | Feed::Unconnected => None,
+                });
                 components.push(ComponentReport {
-                    id: n.id.clone(),
-                    kind: n.kind.clone(),
+                    id: about.id.clone(),
+                    kind: about.kind.clone(),
                     rate: n.rate,
                     thread: p.name.clone().unwrap_or_else(|| "main".into()),
-                    steps: n.stats.steps,
-                    step_ns: n
+                    steps: n.steps,
+                    step_ns: about
                         .stats
                         .step_ns
                         .as_deref()
                         .map(Percentiles::of)
                         .unwrap_or_default(),
-                    lateness_ns: n
+                    lateness_ns: about
                         .stats
                         .lateness_ns
                         .as_deref()
                         .map(Percentiles::of)
                         .unwrap_or_default(),
-                    overruns: n.stats.overruns,
-                    rejected: n.stats.rejected,
+                    overruns: about.stats.overruns,
+                    rejected: about.stats.rejected,
                     lost: feeds.clone().map(|f| f.reader.lost).sum(),
                     out_of_order: feeds
                         .map(|f| p.signals.buffers[f.buffer].out_of_order)
@@ -199,8 +197,8 @@ impl RunReport {
         if !wall {
             let _ = writeln!(
                 s,
-                "(sim clock: step times measured on every {}th tick; dropped = rejected NaN/invalid outputs + lost + out-of-order input samples)",
-                crate::runtime::partition::SIM_TIMING_EVERY
+                "(sim clock: step times measured on a random one in {} ticks; dropped = rejected NaN/invalid outputs + lost + out-of-order input samples)",
+                crate::runtime::partition::SIM_TIMING_MEAN_GAP
             );
         }
         s

@@ -4,8 +4,7 @@ use crate::stats::Histogram;
 
 #[derive(Clone, Debug, Default)]
 pub struct NodeStats {
-    pub steps: u64,
-    /// Measured step times: every step in wall clock, a regular sample of them in sim clock. Made
+    /// Measured step times: every step in wall clock, a random sample of them in sim clock. Made
     /// when the partition starts, after every component is built, so that the components' own memory
     /// lies close together rather than between histograms; boxed, so that the nodes a tick loop walks
     /// stay small.

@@ -1,7 +1,7 @@
 //! Per-port state a component's [`crate::StepContext`] reads and writes, allocated once at build time.
 //! A port's values live in its partition's array of input or output values, at `at`.
 
-use crate::port::{InputMode, InputSpec, OutputSpec};
+use crate::port::{ElemType, InputMode, InputSpec, OutputSpec};
 use crate::time::{Span, Time};
 
 /// One input of a running component: where its current resampled value lies, its stamp, and the block
@@ -63,14 +63,20 @@ impl InputState {
     }
 }
 
-/// One output of a running component: where the values written this tick lie, and whether to publish
-/// them.
+/// One output of a running component: where the values written this tick lie, whether to publish
+/// them, and what the tick loop needs to publish them (the rest of where they go is the partition's
+/// route for this output, off the path a tick walks).
 #[derive(Clone, Debug)]
 pub struct OutputState {
     /// The index of channel 0 in the partition's output values.
     pub(crate) at: usize,
     pub(crate) width: usize,
+    /// The inputs it writes directly: a range of the partition's direct targets.
+    pub(crate) direct: (u32, u32),
+    pub(crate) elem: ElemType,
     pub(crate) publish: bool,
+    /// Whether it also goes to rings or outbound links (its route's sinks).
+    pub(crate) has_sinks: bool,
 }
 
 impl OutputState {
@@ -78,7 +84,10 @@ impl OutputState {
         OutputState {
             at,
             width: spec.ty.width,
+            direct: (0, 0),
+            elem: spec.ty.elem,
             publish: true,
+            has_sinks: false,
         }
     }
 }

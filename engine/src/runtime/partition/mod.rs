@@ -1,50 +1,33 @@
 //! One scheduler thread: its components in execution order, the signals between them, and the tick
 //! loop.
 
+mod node;
 mod prefetch;
 mod signals;
 
-use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 
-use crate::component::guard::panic_message;
-use crate::component::{Component, StartContext, StepContext};
+use crate::component::{Component, StartContext};
 use crate::port::{InputSpec, PortList};
 use crate::runtime::clock::WallClock;
 use crate::runtime::error::RunError;
 use crate::runtime::gate::StartGate;
-use crate::runtime::stats::NodeStats;
-use crate::time::{ClockMode, Rate, Span, TickClock, Time};
+use crate::time::{ClockMode, Rate, Span, Time};
 
-pub(crate) use signals::{Feed, RingFeed, Route, Signals, Sink};
-
-/// In simulated time, the step time of one tick in this many is measured for the run summary.
-pub(crate) const SIM_TIMING_EVERY: u64 = 8;
+pub(crate) use node::{About, Node, SIM_TIMING_MEAN_GAP};
+pub(crate) use signals::{Feed, RingFeed, Signals, Sink};
 
 /// How many nodes ahead of the one stepping the tick loop asks for a component's memory.
 const PREFETCH_AHEAD: usize = 8;
-
-pub(crate) struct Node {
-    pub id: String,
-    pub kind: String,
-    pub rate: Rate,
-    pub component: Box<dyn Component>,
-    /// The next tick to run and its time.
-    pub clock: TickClock,
-    /// Where its inputs (their states and feeds) lie in the partition's signals.
-    pub inputs: Range<usize>,
-    /// Where its outputs (their states and routes) lie in the partition's signals.
-    pub outputs: Range<usize>,
-    pub stats: NodeStats,
-}
 
 pub(crate) struct Partition {
     pub name: Option<String>,
     /// In execution order.
     pub nodes: Vec<Node>,
+    /// Beside `nodes`: what only reports, logs and errors need.
+    pub about: Vec<About>,
     pub signals: Signals,
     /// Times steps from the CPU's time-stamp counter.
     pub timer: quanta::Clock,
@@ -61,6 +44,7 @@ impl Partition {
         Partition {
             name,
             nodes: Vec::new(),
+            about: Vec::new(),
             signals: Signals::default(),
             timer: quanta::Clock::new(),
             reached: Arc::new(AtomicU64::new(0)),
@@ -80,33 +64,25 @@ impl Partition {
         ports: &PortList,
     ) -> usize {
         let (inputs, outputs) = self.signals.add_ports(ports);
-        self.nodes.push(Node {
-            id,
-            kind,
-            rate,
-            component,
-            clock: TickClock::new(rate),
-            inputs,
-            outputs,
-            stats: NodeStats::default(),
-        });
+        self.nodes.push(Node::new(component, rate, inputs, outputs));
+        self.about.push(About::new(id, kind));
         self.nodes.len() - 1
     }
 
     /// The index in the signals of input `i` of node `node`.
     pub(crate) fn input_slot(&self, node: usize, i: usize) -> usize {
-        self.nodes[node].inputs.start + i
+        self.nodes[node].inputs().start + i
     }
 
     /// The index in the signals of output `o` of node `node`.
     pub(crate) fn output_slot(&self, node: usize, o: usize) -> usize {
-        self.nodes[node].outputs.start + o
+        self.nodes[node].outputs().start + o
     }
 
-    /// Where output `o` of node `node` goes.
-    pub(crate) fn route_mut(&mut self, node: usize, o: usize) -> &mut Route {
+    /// Sends output `o` of node `node` to `sink` as well.
+    pub(crate) fn add_sink(&mut self, node: usize, o: usize, sink: Sink) {
         let slot = self.output_slot(node, o);
-        &mut self.signals.routes[slot]
+        self.signals.add_sink(slot, sink);
     }
 
     /// Feeds input `i` (declared as `spec`) of node `node` from `feed`, with the link's `max_age` and
@@ -136,8 +112,8 @@ impl Partition {
         all_started: Option<&StartGate>,
     ) -> Result<(), RunError> {
         if mode == ClockMode::Wall {
-            for node in &mut self.nodes {
-                node.stats.lateness_ns.get_or_insert_with(Default::default);
+            for about in &mut self.about {
+                about.stats.lateness_ns.get_or_insert_with(Default::default);
             }
         }
         let started = self.start(mode);
@@ -158,12 +134,12 @@ impl Partition {
     }
 
     pub(crate) fn start(&mut self, clock: ClockMode) -> Result<(), RunError> {
-        for node in &mut self.nodes {
-            node.stats.step_ns.get_or_insert_with(Box::default);
+        for about in &mut self.about {
+            about.stats.step_ns.get_or_insert_with(Box::default);
         }
-        for node in &mut self.nodes {
+        for (node, about) in self.nodes.iter_mut().zip(&self.about) {
             let mut ctx = StartContext {
-                id: &node.id,
+                id: &about.id,
                 rate: node.rate,
                 clock,
             };
@@ -171,12 +147,12 @@ impl Partition {
                 Ok(Ok(())) => {}
                 Ok(Err(source)) => {
                     return Err(RunError::Start {
-                        component: node.id.clone(),
-                        kind: node.kind.clone(),
+                        component: about.id.clone(),
+                        kind: about.kind.clone(),
                         source,
                     })
                 }
-                Err(p) => return Err(node.panicked(Time::ZERO, &*p)),
+                Err(p) => return Err(about.panicked(Time::ZERO, &*p)),
             }
         }
         Ok(())
@@ -184,8 +160,8 @@ impl Partition {
 
     pub(crate) fn stop(&mut self) -> Result<(), RunError> {
         let mut first_err = None;
-        for node in &mut self.nodes {
-            let routes = &mut self.signals.routes[node.outputs.clone()];
+        for (node, about) in self.nodes.iter_mut().zip(&self.about) {
+            let routes = &mut self.signals.routes[node.outputs()];
             for sink in routes.iter_mut().flat_map(|r| r.sinks.iter_mut()) {
                 if let Sink::Out(out) = sink {
                     out.watermark(Time(u64::MAX));
@@ -194,11 +170,11 @@ impl Partition {
             let err = match catch_unwind(AssertUnwindSafe(|| node.component.stop())) {
                 Ok(Ok(())) => None,
                 Ok(Err(source)) => Some(RunError::Stop {
-                    component: node.id.clone(),
-                    kind: node.kind.clone(),
+                    component: about.id.clone(),
+                    kind: about.kind.clone(),
                     source,
                 }),
-                Err(p) => Some(node.panicked(node.clock.time(), &*p)),
+                Err(p) => Some(about.panicked(node.clock.time(), &*p)),
             };
             first_err = first_err.or(err);
         }
@@ -223,7 +199,7 @@ impl Partition {
         }));
         run.unwrap_or_else(|payload| {
             let (k, at) = stepping;
-            Err(self.nodes[k].panicked(at, &*payload))
+            Err(self.about[k].panicked(at, &*payload))
         })
     }
 
@@ -235,126 +211,101 @@ impl Partition {
         abort: &AtomicBool,
         stepping: &mut (usize, Time),
     ) -> Result<(), RunError> {
-        let Some(mut now) = self.nodes.iter().map(|n| n.clock.time()).min() else {
+        let ahead = self.prefetch_targets();
+        let Partition {
+            nodes,
+            about: abouts,
+            signals,
+            timer,
+            reached,
+            late_max,
+            late_seen,
+            ..
+        } = self;
+        let Some(mut now) = nodes.iter().map(|n| n.clock.time()).min() else {
             return Ok(());
         };
         while now < end {
             if abort.load(Ordering::Relaxed) {
                 return Err(RunError::Aborted);
             }
-            self.reached.store(now.as_nanos(), Ordering::Relaxed);
+            reached.store(now.as_nanos(), Ordering::Relaxed);
             if WALL {
                 clock.wait_until(now);
             }
+            let run = Run {
+                clock,
+                abort,
+                timer,
+            };
             // One pass steps the components due now and finds the next instant.
             let mut next = Time(u64::MAX);
-            for k in 0..self.nodes.len() {
-                if let Some(ahead) = self.nodes.get(k + PREFETCH_AHEAD) {
-                    prefetch::prefetch(&*ahead.component);
-                }
-                if self.nodes[k].clock.time() == now {
+            let walk = nodes.iter_mut().zip(abouts.iter_mut()).zip(&ahead);
+            for (k, ((node, about), &ahead)) in walk.enumerate() {
+                prefetch::prefetch(ahead as *const u8);
+                if node.clock.time() == now {
                     *stepping = (k, now);
-                    self.step_node::<WALL>(k, now, clock, abort)?;
+                    step_node::<WALL>(node, about, signals, now, &run)?;
+                    if WALL {
+                        report_lateness(about, late_seen, late_max);
+                    }
                 }
-                next = next.min(self.nodes[k].clock.time());
+                next = next.min(node.clock.time());
             }
             now = next;
         }
         Ok(())
     }
 
-    /// One tick of node `k`: its inputs read, its step run, its outputs published.
-    #[inline]
-    fn step_node<const WALL: bool>(
-        &mut self,
-        k: usize,
-        now: Time,
-        clock: WallClock,
-        abort: &AtomicBool,
-    ) -> Result<(), RunError> {
-        let node = &mut self.nodes[k];
-        let signals = &mut self.signals;
-        signals.read_inputs(node.inputs.clone(), now, !WALL, abort)?;
-        let finished = node.step::<WALL>(signals, now, clock, &self.timer)?;
-        if WALL {
-            if let Some(late) = node.stats.lateness_ns.as_ref().map(|h| h.max()) {
-                if late > self.late_seen {
-                    self.late_seen = late;
-                    self.late_max.store(late, Ordering::Relaxed);
-                }
-            }
-        }
-        node.clock.advance();
-        let next = node.clock.time();
-        if WALL && finished.is_some_and(|f| f > clock.instant_of(next)) {
-            node.stats.overruns += 1;
-        }
-        node.stats.rejected += signals.publish(node.outputs.clone(), &node.id, now, next)?;
-        Ok(())
+    /// For each node, the address of the component [`PREFETCH_AHEAD`] nodes later (0 past the end):
+    /// what the tick loop asks the CPU to start loading as it reaches the node.
+    fn prefetch_targets(&self) -> Vec<usize> {
+        (0..self.nodes.len())
+            .map(|k| {
+                self.nodes.get(k + PREFETCH_AHEAD).map_or(0, |n| {
+                    &*n.component as *const dyn Component as *const u8 as usize
+                })
+            })
+            .collect()
     }
 }
 
-impl Node {
-    fn panicked(&self, at: Time, payload: &(dyn std::any::Any + Send)) -> RunError {
-        RunError::Panicked {
-            component: self.id.clone(),
-            kind: self.kind.clone(),
-            at,
-            message: panic_message(payload),
-        }
-    }
+/// What a tick of any node needs besides the node and the signals, the same for a whole pass.
+struct Run<'a> {
+    clock: WallClock,
+    abort: &'a AtomicBool,
+    timer: &'a quanta::Clock,
+}
 
-    /// Runs the component's step, caught and (when measured) timed; in wall clock returns when it
-    /// finished.
-    ///
-    /// Step time comes from the TSC (a few ns per read); the wall clock's own time only where lateness
-    /// needs it. Wall clock times every step (lateness and overruns need it); sim clock samples every
-    /// [`SIM_TIMING_EVERY`]-th tick so that timing does not dominate the cost of small steps.
-    #[inline]
-    fn step<const WALL: bool>(
-        &mut self,
-        signals: &mut Signals,
-        now: Time,
-        clock: WallClock,
-        timer: &quanta::Clock,
-    ) -> Result<Option<Instant>, RunError> {
-        let started = WALL.then(Instant::now);
-        if let (Some(started), Some(lateness)) = (started, &mut self.stats.lateness_ns) {
-            lateness.record(clock.lateness_ns(now, started));
-        }
-        let tick = self.clock.tick();
-        let timed = WALL || tick.is_multiple_of(SIM_TIMING_EVERY);
-        let mut ctx = StepContext {
-            now,
-            tick,
-            rate: self.rate,
-            inputs: &signals.inputs[self.inputs.clone()],
-            input_values: &signals.input_values,
-            outputs: &mut signals.outputs[self.outputs.clone()],
-            output_values: &mut signals.output_values,
-        };
-        let t0 = if timed { timer.raw() } else { 0 };
-        let result = self.component.step(&mut ctx);
-        self.stats.steps += 1;
-        let mut finished = None;
-        if timed {
-            let ns = timer.delta_as_nanos(t0, timer.raw());
-            self.stats.record_step(ns);
-            finished = started.map(|s| s + std::time::Duration::from_nanos(ns));
-        }
-        match result {
-            Ok(()) => Ok(finished),
-            Err(source) => Err(self.step_failed(now, source)),
-        }
+/// One tick of `node`: its inputs read, its step run, its outputs published.
+#[inline]
+fn step_node<const WALL: bool>(
+    node: &mut Node,
+    about: &mut About,
+    signals: &mut Signals,
+    now: Time,
+    run: &Run<'_>,
+) -> Result<(), RunError> {
+    signals.read_inputs(node.inputs(), now, !WALL, run.abort)?;
+    let finished = node.step::<WALL>(about, signals, now, run.clock, run.timer)?;
+    node.clock.advance();
+    let next = node.clock.time();
+    if WALL && finished.is_some_and(|f| f > run.clock.instant_of(next)) {
+        about.stats.overruns += 1;
     }
+    let rejected = signals.publish(node.outputs(), &about.id, now, next)?;
+    if rejected > 0 {
+        about.stats.rejected += rejected;
+    }
+    Ok(())
+}
 
-    #[cold]
-    fn step_failed(&self, at: Time, source: crate::ComponentError) -> RunError {
-        RunError::Step {
-            component: self.id.clone(),
-            kind: self.kind.clone(),
-            at,
-            source,
+/// Wall clock: makes a new largest lateness of any step seen by progress reports.
+fn report_lateness(about: &About, seen: &mut u64, max: &AtomicU64) {
+    if let Some(late) = about.stats.lateness_ns.as_ref().map(|h| h.max()) {
+        if late > *seen {
+            *seen = late;
+            max.store(late, Ordering::Relaxed);
         }
     }
 }

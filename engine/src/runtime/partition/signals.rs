@@ -43,15 +43,31 @@ pub(crate) enum Sink {
     Out(Box<dyn Outbound>),
 }
 
-/// What the executor knows of one output besides the values the component writes.
+/// Where one output's samples go besides the inputs it writes directly, and what only a refused
+/// sample needs: off the path a tick walks (its [`OutputState`] holds what a tick needs).
 pub(crate) struct Route {
     pub name: String,
-    pub elem: ElemType,
     /// Whether a rejected sample has been logged already.
     pub warned: bool,
-    /// The inputs it writes directly ([`Feed::Direct`]): a range of the partition's `direct`.
-    pub direct: Range<usize>,
     pub sinks: Vec<Sink>,
+}
+
+/// An input an output writes directly: its slot, and where its values lie (it has the output's width:
+/// the loader checks that a link's ends have the same type).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DirectTarget {
+    input: u32,
+    at: u32,
+}
+
+/// A run stopped while a sample was on its way (another thread or host ended it).
+#[derive(Debug)]
+pub(crate) struct Aborted;
+
+impl From<Aborted> for RunError {
+    fn from(_: Aborted) -> RunError {
+        RunError::Aborted
+    }
 }
 
 #[derive(Default)]
@@ -64,8 +80,8 @@ pub(crate) struct Signals {
     /// One per output, beside `outputs`.
     pub routes: Vec<Route>,
     pub output_values: Vec<f64>,
-    /// Indices into `inputs`, each route's together.
-    pub direct: Vec<usize>,
+    /// The inputs each output writes directly, each output's together.
+    pub direct: Vec<DirectTarget>,
     pub buffers: Vec<LinkBuffer>,
     pub inbound: Vec<Box<dyn Inbound>>,
 }
@@ -88,9 +104,7 @@ impl Signals {
             self.outputs.push(OutputState::new(spec, at));
             self.routes.push(Route {
                 name: spec.name.clone(),
-                elem: spec.ty.elem,
                 warned: false,
-                direct: 0..0,
                 sinks: Vec::new(),
             });
         }
@@ -117,18 +131,37 @@ impl Signals {
         self.feeds[slot] = feed;
     }
 
+    /// Sends output `slot`'s samples to `sink` as well.
+    pub(crate) fn add_sink(&mut self, slot: usize, sink: Sink) {
+        self.routes[slot].sinks.push(sink);
+        self.outputs[slot].has_sinks = true;
+    }
+
     /// Makes each `(output, input)` pair a direct link: the output writes the input as it publishes.
     /// Called once, with every pair of the partition.
     pub(crate) fn set_direct(&mut self, mut pairs: Vec<(usize, usize)>) {
         pairs.sort_by_key(|&(output, _)| output);
-        self.direct = pairs.iter().map(|&(_, input)| input).collect();
+        self.direct = pairs
+            .iter()
+            .map(|&(output, input)| {
+                let (out, to) = (&self.outputs[output], &self.inputs[input]);
+                assert_eq!(
+                    out.width, to.width,
+                    "a direct link joins ports of one width"
+                );
+                DirectTarget {
+                    input: slot32(input),
+                    at: slot32(to.at),
+                }
+            })
+            .collect();
         let mut k = 0;
-        for (o, route) in self.routes.iter_mut().enumerate() {
+        for (o, out) in self.outputs.iter_mut().enumerate() {
             let start = k;
             while k < pairs.len() && pairs[k].0 == o {
                 k += 1;
             }
-            route.direct = start..k;
+            out.direct = (slot32(start), slot32(k));
         }
         for &(_, input) in &pairs {
             self.feeds[input] = Feed::Direct;
@@ -146,7 +179,7 @@ impl Signals {
         now: Time,
         sim: bool,
         abort: &AtomicBool,
-    ) -> Result<(), RunError> {
+    ) -> Result<(), Aborted> {
         for i in inputs {
             let input = &mut self.inputs[i];
             if input.direct {
@@ -166,7 +199,7 @@ impl Signals {
         now: Time,
         sim: bool,
         abort: &AtomicBool,
-    ) -> Result<(), RunError> {
+    ) -> Result<(), Aborted> {
         let Feed::Ring(feed) = &mut self.feeds[i] else {
             return Ok(());
         };
@@ -176,7 +209,7 @@ impl Signals {
             let until = if feed.feedback { now } else { Time(now.0 + 1) };
             self.inbound[j]
                 .sync(buf, until, sim, abort)
-                .map_err(|_| RunError::Aborted)?;
+                .map_err(|_| Aborted)?;
         }
         let input = &mut self.inputs[i];
         let values = &mut self.input_values[input.at..input.at + input.width];
@@ -185,41 +218,56 @@ impl Signals {
     }
 
     /// Publishes what a step wrote on `outputs`: valid samples to every input written directly and
-    /// every sink, a watermark to every outbound one; the number of samples refused.
-    #[inline]
+    /// every sink, a watermark to every outbound one; the number of samples refused (`id`: whose
+    /// outputs, for the log).
+    #[inline(always)]
     pub(crate) fn publish(
         &mut self,
         outputs: Range<usize>,
         id: &str,
         now: Time,
         next: Time,
-    ) -> Result<u64, RunError> {
+    ) -> Result<u64, Aborted> {
         let mut rejected = 0;
         for o in outputs {
             let out = &mut self.outputs[o];
             let publish = std::mem::replace(&mut out.publish, true);
-            let route = &self.routes[o];
-            let values = &self.output_values[out.at..out.at + out.width];
-            let valid = publish && valid(route.elem, values);
-            if valid {
-                for &j in &self.direct[route.direct.clone()] {
-                    let input = &mut self.inputs[j];
-                    let to = &mut self.input_values[input.at..input.at + input.width];
-                    copy_values(to, values);
-                    input.stamp = Some(now);
-                    input.pending = input.pending.saturating_add(1);
-                }
-            }
-            let has_sinks = !route.sinks.is_empty();
+            let out = out.clone();
+            let valid = publish && self.write_direct(&out, now);
             if publish && !valid {
                 rejected += 1;
                 self.refused(o, id, now);
             }
-            if has_sinks {
+            if out.has_sinks {
                 self.send(o, valid, now, next)?;
             }
         }
         Ok(rejected)
+    }
+
+    /// Whether `out`'s values may be published; if so, writes them with stamp `now` into every input
+    /// it writes directly.
+    #[inline(always)]
+    fn write_direct(&mut self, out: &OutputState, now: Time) -> bool {
+        let Signals {
+            inputs,
+            input_values,
+            output_values,
+            direct,
+            ..
+        } = self;
+        let values = &output_values[out.at..out.at + out.width];
+        if !valid(out.elem, values) {
+            return false;
+        }
+        for d in &direct[out.direct.0 as usize..out.direct.1 as usize] {
+            let at = d.at as usize;
+            copy_values(&mut input_values[at..at + out.width], values);
+            let input = &mut inputs[d.input as usize];
+            input.stamp = Some(now);
+            input.pending = input.pending.saturating_add(1);
+        }
+        true
     }
 
     /// Logs the first sample output `o` had refused.
@@ -239,7 +287,7 @@ impl Signals {
     /// Hands output `o`'s sample (when `valid`) to its rings and outbound links, and a watermark to
     /// the outbound ones (kept out of line: most outputs only write inputs directly).
     #[inline(never)]
-    fn send(&mut self, o: usize, valid: bool, now: Time, next: Time) -> Result<(), RunError> {
+    fn send(&mut self, o: usize, valid: bool, now: Time, next: Time) -> Result<(), Aborted> {
         let out = &self.outputs[o];
         let values = &self.output_values[out.at..out.at + out.width];
         for sink in &mut self.routes[o].sinks {
@@ -251,7 +299,7 @@ impl Signals {
                 }
                 Sink::Out(tx) => {
                     if valid {
-                        tx.send(now, values).map_err(|_| RunError::Aborted)?;
+                        tx.send(now, values).map_err(|_| Aborted)?;
                     }
                     tx.watermark(next);
                 }
@@ -268,4 +316,10 @@ fn valid(elem: ElemType, values: &[f64]) -> bool {
         ElemType::F64 => values.iter().all(|v| v.is_finite()),
         ElemType::Bool => values.iter().all(|v| *v == 0.0 || *v == 1.0),
     }
+}
+
+/// A slot index as the partition's tables hold it. A partition's ports are bounded far below `u32`
+/// by the loader's limits on a graph.
+pub(crate) fn slot32(i: usize) -> u32 {
+    u32::try_from(i).expect("fewer than 2^32 ports in a partition")
 }
