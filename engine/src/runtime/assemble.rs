@@ -37,12 +37,11 @@ pub fn component_seed(graph_seed: u64, id: &str) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A built component, or why it could not be built.
+type Built = Result<Box<dyn crate::Component>, Box<GraphError>>;
+
 /// Component `ci` of `graph`, built with its seed from `graph_seed`.
-pub(crate) fn build_component(
-    graph: &Graph,
-    ci: usize,
-    graph_seed: u64,
-) -> Result<Box<dyn crate::Component>, Box<GraphError>> {
+pub(crate) fn build_component(graph: &Graph, ci: usize, graph_seed: u64) -> Built {
     let decl = &graph.components[ci];
     let env = BuildEnv {
         id: decl.id.clone(),
@@ -61,6 +60,37 @@ pub(crate) fn build_component(
         })
     })
 }
+
+/// Builds components `members` in execution order, all of them before the engine makes any node of
+/// its own. A tick walks the components in that order, so what they allocate should lie together
+/// in that order: they are built on a new thread, whose allocations come from memory nobody has
+/// used yet (glibc gives each new thread an arena of its own, mimalloc a heap of its own) instead
+/// of the holes that loading the graph left in the main thread's heap. In a 20 000-component chain
+/// this makes a step 1.6 times faster (docs/engine_overhead.md). When no thread can be started
+/// they are built here; a panic that escapes a build is raised again here.
+fn build_components(graph: &Graph, members: &[usize], seed: u64) -> Vec<(usize, Built)> {
+    let build = || {
+        members
+            .iter()
+            .map(|&ci| (ci, build_component(graph, ci, seed)))
+            .collect()
+    };
+    std::thread::scope(|s| {
+        let builder = std::thread::Builder::new()
+            .name("myoflow-build".into())
+            .stack_size(BUILD_STACK_BYTES)
+            .spawn_scoped(s, build);
+        match builder {
+            Ok(handle) => handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            Err(_) => build(),
+        }
+    })
+}
+
+/// The stack of the thread that builds components: the size of a main thread's.
+const BUILD_STACK_BYTES: usize = 8 << 20;
 
 /// What feeds each linked input of component `ci`.
 fn input_sources(graph: &Graph, ci: usize) -> Vec<InputSource> {
@@ -130,9 +160,9 @@ impl<'a> Assembly<'a> {
             }
             let gi = assembly.partitions.len();
             let mut partition = Partition::new(name);
-            for ci in members {
+            for (ci, component) in build_components(graph, &members, seed) {
                 let decl = &graph.components[ci];
-                match build_component(graph, ci, seed) {
+                match component {
                     Ok(component) => {
                         let slot = partition.add_node(
                             decl.id.clone(),
