@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 /// Until `in` has received its first sample `out` publishes nothing.
 pub struct Gain {
     ports: GainPorts,
-    gain: Vec<f64>,
-    offset: Vec<f64>,
+    /// Each channel's `(gain, offset)`: one allocation, read front to back with the channels.
+    channels: Vec<(f64, f64)>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -99,10 +99,10 @@ impl ComponentKind for Gain {
     }
 
     fn build(p: &GainParams, ports: GainPorts, _env: &BuildEnv) -> Result<Self, BuildError> {
+        let (gain, offset) = (p.gain.expand(p.channels), p.offset.expand(p.channels));
         Ok(Gain {
             ports,
-            gain: p.gain.expand(p.channels),
-            offset: p.offset.expand(p.channels),
+            channels: gain.into_iter().zip(offset).collect(),
         })
     }
 }
@@ -110,17 +110,14 @@ impl ComponentKind for Gain {
 impl Component for Gain {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), ComponentError> {
         let GainPorts { input, out } = self.ports;
-        if ctx.stamp(input).is_none() {
+        let Some(x) = ctx.read_if_any(input) else {
             // Nothing to scale yet: publishing `offset` would inject a sample no input produced.
             ctx.skip(out);
             return Ok(());
-        }
-        let n = self.gain.len();
-        let (gain, offset) = (&self.gain[..n], &self.offset[..n]);
-        let x = &ctx.read(input)[..n];
-        let y = &mut ctx.output(out)[..n];
-        for i in 0..n {
-            y[i] = gain[i] * x[i] + offset[i];
+        };
+        let y = ctx.output(out);
+        for ((y, &x), &(gain, offset)) in y.iter_mut().zip(x).zip(&self.channels) {
+            *y = gain * x + offset;
         }
         Ok(())
     }
