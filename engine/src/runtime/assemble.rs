@@ -40,8 +40,28 @@ pub fn component_seed(graph_seed: u64, id: &str) -> u64 {
 /// A built component, or why it could not be built.
 type Built = Result<Box<dyn crate::Component>, Box<GraphError>>;
 
-/// Component `ci` of `graph`, built with its seed from `graph_seed`.
-pub(crate) fn build_component(graph: &Graph, ci: usize, graph_seed: u64) -> Built {
+/// The links into each component of a graph (indices into its `links`), made once so that building
+/// every component reads each link once, not once per component.
+pub(crate) struct LinksInto(Vec<Vec<usize>>);
+
+impl LinksInto {
+    pub(crate) fn of(graph: &Graph) -> LinksInto {
+        let mut into = vec![Vec::new(); graph.components.len()];
+        for (li, l) in graph.links.iter().enumerate() {
+            into[l.to.component].push(li);
+        }
+        LinksInto(into)
+    }
+}
+
+/// Component `ci` of `graph`, built with its seed from `graph_seed` (`into`: the graph's links into
+/// each component).
+pub(crate) fn build_component(
+    graph: &Graph,
+    ci: usize,
+    graph_seed: u64,
+    into: &LinksInto,
+) -> Built {
     let decl = &graph.components[ci];
     let env = BuildEnv {
         id: decl.id.clone(),
@@ -49,7 +69,7 @@ pub(crate) fn build_component(graph: &Graph, ci: usize, graph_seed: u64) -> Buil
         seed: component_seed(graph_seed, &decl.id),
         base_dir: graph.source.dir().to_path_buf(),
         graph: graph.name.clone(),
-        sources: input_sources(graph, ci),
+        sources: input_sources(graph, ci, into),
     };
     decl.declared.build(&env).map_err(|e| {
         Box::new(GraphError::Build {
@@ -66,13 +86,18 @@ pub(crate) fn build_component(graph: &Graph, ci: usize, graph_seed: u64) -> Buil
 /// in that order: they are built on a new thread, whose allocations come from memory nobody has
 /// used yet (glibc gives each new thread an arena of its own, mimalloc a heap of its own) instead
 /// of the holes that loading the graph left in the main thread's heap. In a 20 000-component chain
-/// this makes a step 1.6 times faster (docs/engine_overhead.md). When no thread can be started
+/// this made a step 1.6 times faster (docs/engine_overhead.md). When no thread can be started
 /// they are built here; a panic that escapes a build is raised again here.
-fn build_components(graph: &Graph, members: &[usize], seed: u64) -> Vec<(usize, Built)> {
+fn build_components(
+    graph: &Graph,
+    members: &[usize],
+    seed: u64,
+    into: &LinksInto,
+) -> Vec<(usize, Built)> {
     let build = || {
         members
             .iter()
-            .map(|&ci| (ci, build_component(graph, ci, seed)))
+            .map(|&ci| (ci, build_component(graph, ci, seed, into)))
             .collect()
     };
     std::thread::scope(|s| {
@@ -92,14 +117,13 @@ fn build_components(graph: &Graph, members: &[usize], seed: u64) -> Vec<(usize, 
 /// The stack of the thread that builds components: the size of a main thread's.
 const BUILD_STACK_BYTES: usize = 8 << 20;
 
-/// What feeds each linked input of component `ci`.
-fn input_sources(graph: &Graph, ci: usize) -> Vec<InputSource> {
+/// What feeds each linked input of component `ci`, in the graph's link order.
+fn input_sources(graph: &Graph, ci: usize, into: &LinksInto) -> Vec<InputSource> {
     let decl = &graph.components[ci];
-    graph
-        .links
+    into.0[ci]
         .iter()
-        .filter(|l| l.to.component == ci)
-        .map(|l| {
+        .map(|&li| {
+            let l = &graph.links[li];
             let from = &graph.components[l.from.component];
             InputSource {
                 input: decl.ports().inputs[l.to.port].name.clone(),
@@ -145,6 +169,7 @@ impl<'a> Assembly<'a> {
             partitions: Vec::new(),
         };
         let mut errors = Vec::new();
+        let into = LinksInto::of(graph);
         let groups: Vec<(Option<String>, Vec<usize>)> = match threads {
             Threads::AsPlanned => plan
                 .groups
@@ -160,7 +185,7 @@ impl<'a> Assembly<'a> {
             }
             let gi = assembly.partitions.len();
             let mut partition = Partition::new(name);
-            for (ci, component) in build_components(graph, &members, seed) {
+            for (ci, component) in build_components(graph, &members, seed, &into) {
                 let decl = &graph.components[ci];
                 match component {
                     Ok(component) => {

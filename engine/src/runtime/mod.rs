@@ -269,8 +269,9 @@ impl Runtime {
 /// tell (a model or data file that is missing or malformed) is reported, every error with its
 /// component, without assembling a runtime. Loading has already checked every param.
 pub fn build_each_component(graph: &Graph) -> Result<(), GraphErrors> {
+    let into = assemble::LinksInto::of(graph);
     let errors: Vec<GraphError> = (0..graph.components.len())
-        .filter_map(|ci| assemble::build_component(graph, ci, graph.seed).err())
+        .filter_map(|ci| assemble::build_component(graph, ci, graph.seed, &into).err())
         .map(|e| *e)
         .collect();
     if errors.is_empty() {
