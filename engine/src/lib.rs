@@ -37,8 +37,8 @@ pub mod time;
 pub mod transport;
 
 pub use component::{
-    BuildEnv, BuildError, Component, ComponentError, ComponentKind, DeclareContext, InputSource,
-    StartContext, StepContext, Window,
+    BuildEnv, BuildError, Component, ComponentError, ComponentFailure, ComponentKind,
+    DeclareContext, InputSource, StartContext, StepContext, Window,
 };
 pub use graph::{load_file, load_str, Graph, GraphError, GraphErrors};
 pub use harness::{Channel, GraphHarness, Harness, HarnessError, InputLink};

@@ -210,6 +210,12 @@ impl TickClock {
     pub fn time(&self) -> Time {
         Time(self.time_ns)
     }
+    /// The time of the tick before the current one; `None` at tick 0. Exact: [`TickClock::advance`]
+    /// carried a nanosecond into the time exactly when it left the remainder below `step_r`.
+    pub fn previous(&self) -> Option<Time> {
+        let carried = u64::from(self.rem < self.step_r);
+        (self.tick > 0).then(|| Time(self.time_ns - self.step_q - carried))
+    }
     /// Moves to the next tick.
     pub fn advance(&mut self) {
         self.tick += 1;
@@ -425,6 +431,7 @@ mod tests {
             for k in 0..100_000 {
                 assert_eq!(c.time(), rate.tick_time(k), "{rate} tick {k}");
                 assert_eq!(c.tick(), k);
+                assert_eq!(c.previous(), k.checked_sub(1).map(|p| rate.tick_time(p)));
                 if k % 9973 == 0 {
                     let j = TickClock::at_tick(rate, k);
                     assert_eq!((j.time(), j.rem), (c.time(), c.rem));

@@ -279,9 +279,10 @@ fn thread_groups_give_the_same_bits_as_one_thread_in_sim_time() {
     );
 }
 
-/// `hold` links at every rate ratio, from a producer that sometimes publishes nothing valid, and a
-/// `hold` feedback link: on one thread the producer writes its consumers' inputs directly; on
-/// separate threads the samples go through channels and rings.
+/// `hold` links at every rate ratio, from a producer that sometimes publishes nothing valid, and
+/// `hold` feedback links (one into the producer itself, one into a faster consumer that steps before
+/// it): on one thread the producer writes its consumers' inputs directly; on separate threads the
+/// samples go through channels and rings.
 const HOLDS: &str = r#"
 [graph]
 name = "holds"
@@ -306,6 +307,11 @@ inputs.in = "nan.out"
 kind = "test.probe"
 rate = "2.5 kHz"
 inputs.in = "ramp.out"
+[components.back]
+kind = "test.probe"
+rate = "1 kHz"
+inputs.in = { from = "loop.out", feedback = true }
+GROUP_B
 [components.loop]
 kind = "test.pass"
 rate = "400 Hz"
@@ -316,16 +322,21 @@ inputs.aux = { from = "loop.out", feedback = true }
 /// Every sample of the probes and of the feedback loop, with its stamp.
 fn hold_outputs(text: &str) -> Vec<(Time, Vec<f64>)> {
     let mut rt = runtime(text);
-    let taps = ["down.out", "same.out", "up.out", "loop.out"].map(|p| rt.tap(p).unwrap());
+    let taps =
+        ["down.out", "same.out", "up.out", "loop.out", "back.out"].map(|p| rt.tap(p).unwrap());
     run(rt);
     taps.iter().flat_map(|t| t.samples()).collect()
 }
 
 #[test]
 fn a_hold_link_on_one_thread_delivers_what_a_ring_between_threads_does() {
-    let direct = hold_outputs(&HOLDS.replace("GROUP_A", ""));
-    let rings = hold_outputs(&HOLDS.replace("GROUP_A", "group = \"acquisition\""));
-    assert_eq!(direct.len(), 30 + 100 + 250 + 40);
+    let direct = hold_outputs(&HOLDS.replace("GROUP_A", "").replace("GROUP_B", ""));
+    let rings = hold_outputs(
+        &HOLDS
+            .replace("GROUP_A", "group = \"acquisition\"")
+            .replace("GROUP_B", "group = \"probe\""),
+    );
+    assert_eq!(direct.len(), 30 + 100 + 250 + 40 + 100);
     assert_eq!(direct, rings);
     // And what they deliver is `hold`'s: at 300 Hz the newest 1 kHz sample, always new.
     let ms = |x: f64| (x * 1e3).round() as u64;
@@ -346,6 +357,26 @@ fn a_hold_link_on_one_thread_delivers_what_a_ring_between_threads_does() {
     // At 2.5 kHz: new only at the first tick after each 1 kHz sample.
     let news: Vec<f64> = (0..5).map(|k| direct[130 + k].1[2]).collect();
     assert_eq!(news, [1.0, 0.0, 0.0, 1.0, 0.0]);
+    // At 1 kHz, stepping before its 400 Hz producer: at 0 ms nothing yet, then the sample of each
+    // 2.5 ms, new at the first tick after it (1 ms after the one at 0 ms, stepped after `back` at 0).
+    let back: Vec<(u64, f64)> = (0..6)
+        .map(|k| {
+            let (_, v) = &direct[420 + k];
+            (v[1].max(0.0).mul_add(1e4, 0.0).round() as u64, v[2])
+        })
+        .collect();
+    assert_eq!(
+        back,
+        [
+            (0, 0.0),
+            (0, 1.0),
+            (0, 0.0),
+            (25, 1.0),
+            (25, 0.0),
+            (25, 0.0)
+        ],
+        "(stamp in 0.1 ms, has_new) at 0 … 5 ms"
+    );
 }
 
 #[test]

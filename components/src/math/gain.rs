@@ -115,11 +115,18 @@ impl Component for Gain {
             ctx.skip(out);
             return Ok(());
         };
-        let y = ctx.output(out);
-        for ((y, &x), &(gain, offset)) in y.iter_mut().zip(x).zip(&self.channels) {
-            *y = gain * x + offset;
-        }
+        scale(ctx.output(out), x, &self.channels);
         Ok(())
+    }
+}
+
+/// `y[i] = gain[i] · x[i] + offset[i]`. A function of its own so that `y` and `x` arrive as
+/// arguments, which the compiler knows do not overlap: the loop needs no run-time overlap checks (and
+/// the registers they take) before its first channel.
+#[inline]
+fn scale(y: &mut [f64], x: &[f64], channels: &[(f64, f64)]) {
+    for ((y, &x), &(gain, offset)) in y.iter_mut().zip(x).zip(channels) {
+        *y = gain * x + offset;
     }
 }
 

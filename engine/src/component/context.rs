@@ -9,7 +9,7 @@ use crate::port::{
     OutputSpec, PortList, PortType, WindowInput, MAX_WIDTH,
 };
 use crate::signal::{InputState, OutputState};
-use crate::time::{Rate, Span, Time};
+use crate::time::{Rate, Span, TickClock, Time};
 
 /// Where a component's params are checked and its ports declared: its id, its rate, the graph's folder.
 ///
@@ -209,8 +209,8 @@ impl StartContext<'_> {
 /// What `step` sees: the tick's time, the resampled inputs and the outputs to write, each reached
 /// through the handle its declaration returned. Reading and writing never allocates.
 pub struct StepContext<'a> {
-    pub(crate) now: Time,
-    pub(crate) tick: u64,
+    /// The component's clock, at this tick.
+    pub(crate) clock: &'a TickClock,
     pub(crate) rate: Rate,
     /// The component's inputs, and the partition's input values they point into.
     pub(crate) inputs: &'a [InputState],
@@ -224,12 +224,12 @@ impl<'a> StepContext<'a> {
     /// The time of this tick on the graph timeline.
     #[inline]
     pub fn now(&self) -> Time {
-        self.now
+        self.clock.time()
     }
     /// The index of this tick (0 for the first).
     #[inline]
     pub fn tick(&self) -> u64 {
-        self.tick
+        self.clock.tick()
     }
     pub fn rate(&self) -> Rate {
         self.rate
@@ -248,14 +248,14 @@ impl<'a> StepContext<'a> {
     fn values_of(&self, i: usize) -> &'a [f64] {
         let (inputs, values): (&'a [InputState], &'a [f64]) = (self.inputs, self.input_values);
         let state = &inputs[i];
-        &values[state.at..state.at + state.width]
+        &values[state.values()]
     }
     /// The channels of output `o`, marked to be published.
     #[inline]
     fn output_of(&mut self, o: usize) -> &mut [f64] {
         let state = &mut self.outputs[o];
         state.publish = true;
-        &mut self.output_values[state.at..state.at + state.width]
+        &mut self.output_values[state.values()]
     }
 
     /// The current value of `input` (all channels), as resampled by the engine. Before the first
@@ -269,7 +269,9 @@ impl<'a> StepContext<'a> {
     /// unconnected optional input (the usual way to read an optional input).
     #[inline]
     pub fn read_if_any(&self, input: Input) -> Option<&'a [f64]> {
-        self.inputs[input.0].stamp.map(|_| self.values_of(input.0))
+        self.inputs[input.0]
+            .has_stamp()
+            .then(|| self.values_of(input.0))
     }
     /// Channel 0 of `input`.
     #[inline]
@@ -285,12 +287,12 @@ impl<'a> StepContext<'a> {
         let state = &self.inputs[input.0];
         match state.window.as_deref() {
             Some(block) => Window {
-                width: state.width,
+                width: state.width(),
                 times: &block.times[..block.len],
-                values: &block.values[..block.len * state.width],
+                values: &block.values[..block.len * state.width()],
             },
             None => Window {
-                width: state.width,
+                width: state.width(),
                 times: &[],
                 values: &[],
             },
@@ -299,27 +301,27 @@ impl<'a> StepContext<'a> {
     /// The time stamp of the newest producer sample behind `input`'s value.
     #[inline]
     pub fn stamp(&self, input: impl InputPort) -> Option<Time> {
-        self.state(input).stamp
+        self.state(input).stamp()
     }
     /// How old `input`'s newest sample is at this tick.
     pub fn age(&self, input: impl InputPort) -> Option<Span> {
         self.state(input)
-            .stamp
-            .map(|s| self.now.saturating_since(s))
+            .stamp()
+            .map(|s| self.now().saturating_since(s))
     }
     /// True when `input` has never received a sample, or its newest sample is older than the link's
     /// `max_age` (never true on age alone for a link without `max_age`).
     pub fn is_stale(&self, input: impl InputPort) -> bool {
         let state = self.state(input);
-        match (state.stamp, state.max_age) {
+        match (state.stamp(), state.max_age()) {
             (None, _) => true,
-            (Some(s), Some(max)) => self.now.saturating_since(s) > max,
+            (Some(s), Some(max)) => self.now().saturating_since(s) > max,
             (Some(_), None) => false,
         }
     }
     /// True when at least one new producer sample reached `input` since the previous tick.
     pub fn has_new(&self, input: impl InputPort) -> bool {
-        self.state(input).new_samples > 0
+        self.state(input).has_new(self.clock.previous())
     }
     /// Whether `input` is connected in the graph.
     #[inline]
@@ -360,7 +362,7 @@ impl<'a> StepContext<'a> {
         output: Output,
         mut f: impl FnMut(usize, f64) -> f64,
     ) -> bool {
-        if self.inputs[input.0].stamp.is_none() {
+        if !self.inputs[input.0].has_stamp() {
             self.outputs[output.0].publish = false;
             return false;
         }

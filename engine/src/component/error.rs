@@ -47,16 +47,34 @@ impl BuildError {
 }
 
 /// Why a component failed while running.
+///
+/// One pointer wide, so that the `Result<(), ComponentError>` every step returns comes back in a
+/// register (an error is rare; the step that succeeds should not pay for its size).
 #[derive(Debug, Error)]
-pub enum ComponentError {
+#[error(transparent)]
+pub struct ComponentError(Box<ComponentFailure>);
+
+/// What a [`ComponentError`] holds.
+#[derive(Debug, Error)]
+pub enum ComponentFailure {
     #[error("{0}")]
     Failed(String),
     #[error("I/O error: {0}")]
     Io(#[from] std::io::Error),
 }
 
+impl From<std::io::Error> for ComponentError {
+    fn from(e: std::io::Error) -> ComponentError {
+        ComponentError(Box::new(ComponentFailure::Io(e)))
+    }
+}
+
 impl ComponentError {
     pub fn failed(msg: impl std::fmt::Display) -> ComponentError {
-        ComponentError::Failed(msg.to_string())
+        ComponentError(Box::new(ComponentFailure::Failed(msg.to_string())))
+    }
+    /// What failed.
+    pub fn failure(&self) -> &ComponentFailure {
+        &self.0
     }
 }

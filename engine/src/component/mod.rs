@@ -75,7 +75,7 @@ use schemars::JsonSchema;
 use serde::de::DeserializeOwned;
 
 pub use context::{DeclareContext, StartContext, StepContext, Window};
-pub use error::{BuildError, ComponentError};
+pub use error::{BuildError, ComponentError, ComponentFailure};
 
 use crate::time::Rate;
 

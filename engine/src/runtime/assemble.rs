@@ -256,7 +256,9 @@ impl<'a> Assembly<'a> {
                         p.output_slot(ps, link.from.port),
                         p.input_slot(cs, link.to.port),
                     ));
-                    Feed::Direct
+                    Feed::Direct {
+                        feedback: link.feedback,
+                    }
                 }
                 from => Feed::Ring(self.ring(pl, from, width, capacity, &mut network)?),
             };

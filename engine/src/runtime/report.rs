@@ -69,7 +69,7 @@ impl RunReport {
             for (n, about) in p.nodes.iter().zip(&p.about) {
                 let feeds = p.signals.feeds[n.inputs()].iter().filter_map(|f| match f {
                     Feed::Ring(ring) => Some(ring),
-                    Feed::Direct | Feed::Unconnected => None,
+                    Feed::Direct { .. } | Feed::Unconnected => None,
                 });
                 components.push(ComponentReport {
                     id: about.id.clone(),

@@ -77,7 +77,7 @@ impl Reader {
                         }
                     }
                     values.iter_mut().for_each(|v| *v /= n);
-                    input.stamp = Some(buf.time(newest));
+                    input.set_stamp(buf.time(newest));
                 }
             }
             Resample::Window => {
@@ -139,7 +139,7 @@ impl Reader {
         let Some(k) = buf.newest_at_or_before(tau) else {
             // Not enough history yet: hold the oldest sample.
             values.copy_from_slice(buf.sample(0));
-            input.stamp = Some(stamp);
+            input.set_stamp(stamp);
             return;
         };
         if k >= newest {
@@ -152,7 +152,7 @@ impl Reader {
         for ((out, a), b) in values.iter_mut().zip(buf.sample(k)).zip(buf.sample(k + 1)) {
             *out = a + w * (b - a);
         }
-        input.stamp = Some(stamp);
+        input.set_stamp(stamp);
     }
 }
 
@@ -184,7 +184,7 @@ fn new_count(newest_seq: u64, seen: u64, buf: &LinkBuffer) -> u32 {
 #[inline]
 fn set(input: &mut InputState, dst: &mut [f64], values: &[f64], stamp: Time) {
     super::copy_values(dst, values);
-    input.stamp = Some(stamp);
+    input.set_stamp(stamp);
 }
 
 #[cfg(test)]
@@ -360,11 +360,11 @@ mod tests {
         let mut inp = input(1);
         let mut inp_values = vec![0.0; 1];
         reader.read(&buf, Time(0), &mut inp, &mut inp_values);
-        assert_eq!((inp.stamp, inp.new_samples), (None, 0));
+        assert_eq!((inp.stamp(), inp.new_samples), (None, 0));
         buf.push(Time(0), &[1.0]);
         reader.read(&buf, Time(MS), &mut inp, &mut inp_values);
-        assert_eq!((inp.stamp, inp.new_samples), (Some(Time(0)), 1));
+        assert_eq!((inp.stamp(), inp.new_samples), (Some(Time(0)), 1));
         reader.read(&buf, Time(2 * MS), &mut inp, &mut inp_values);
-        assert_eq!((inp.stamp, inp.new_samples), (Some(Time(0)), 0));
+        assert_eq!((inp.stamp(), inp.new_samples), (Some(Time(0)), 0));
     }
 }

@@ -97,6 +97,7 @@ impl Partition {
         capacity: usize,
     ) {
         let slot = self.input_slot(node, i);
+        self.nodes[node].reads_rings |= matches!(feed, Feed::Ring(_));
         self.signals.connect(slot, spec, feed, max_age, capacity);
     }
 
@@ -286,7 +287,9 @@ fn step_node<const WALL: bool>(
     now: Time,
     run: &Run<'_>,
 ) -> Result<(), RunError> {
-    signals.read_inputs(node.inputs(), now, !WALL, run.abort)?;
+    if node.reads_rings {
+        signals.read_inputs(node.inputs(), now, !WALL, run.abort)?;
+    }
     let finished = node.step::<WALL>(about, signals, now, run.clock, run.timer)?;
     node.clock.advance();
     let next = node.clock.time();

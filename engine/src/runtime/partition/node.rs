@@ -29,6 +29,9 @@ pub(crate) struct Node {
     pub steps: u64,
     /// Simulated time: the next tick whose step time is measured.
     next_timed: u64,
+    /// Whether an input is fed from a ring (only those need reading before a step; a direct input
+    /// has been written by its producer already).
+    pub reads_rings: bool,
 }
 
 /// What only reports, logs and errors need of a component, beside its [`Node`].
@@ -74,6 +77,7 @@ impl Node {
             outputs: Slots::new(outputs),
             steps: 0,
             next_timed: 0,
+            reads_rings: false,
         }
     }
 
@@ -110,8 +114,7 @@ impl Node {
         let tick = self.clock.tick();
         let timed = WALL || tick == self.next_timed;
         let mut ctx = StepContext {
-            now,
-            tick,
+            clock: &self.clock,
             rate: self.rate,
             inputs: &signals.inputs[self.inputs.range()],
             input_values: &signals.input_values,

@@ -20,7 +20,10 @@ pub(crate) enum Feed {
     /// (a `hold` link within one partition). Every sample such a producer publishes is stamped at or
     /// before the consumer's current instant, so the newest one is exactly what `hold` would take from
     /// a ring; the ring and its reader are skipped.
-    Direct,
+    Direct {
+        /// Whether the producer steps after the consumer (a feedback link).
+        feedback: bool,
+    },
     /// A ring of this partition's, read with the link's policy.
     Ring(RingFeed),
 }
@@ -124,9 +127,12 @@ impl Signals {
         max_age: Option<Span>,
         capacity: usize,
     ) {
-        let mut state = InputState::new(spec, max_age, capacity, self.inputs[slot].at);
+        let mut state = InputState::new(spec, max_age, capacity, self.inputs[slot].at());
         state.connected = true;
-        state.direct = matches!(feed, Feed::Direct);
+        if let Feed::Direct { feedback } = feed {
+            state.direct = true;
+            state.feedback = feedback;
+        }
         self.inputs[slot] = state;
         self.feeds[slot] = feed;
     }
@@ -146,12 +152,13 @@ impl Signals {
             .map(|&(output, input)| {
                 let (out, to) = (&self.outputs[output], &self.inputs[input]);
                 assert_eq!(
-                    out.width, to.width,
+                    out.width(),
+                    to.width(),
                     "a direct link joins ports of one width"
                 );
                 DirectTarget {
                     input: slot32(input),
-                    at: slot32(to.at),
+                    at: slot32(to.at()),
                 }
             })
             .collect();
@@ -164,14 +171,14 @@ impl Signals {
             out.direct = (slot32(start), slot32(k));
         }
         for &(_, input) in &pairs {
-            self.feeds[input] = Feed::Direct;
-            self.inputs[input].direct = true;
+            debug_assert!(self.inputs[input].direct, "connected as a direct feed");
         }
     }
 
     /// Brings the values of `inputs` up to `now`: a direct input has been written by its producer
-    /// already; otherwise samples arrived from other threads or hosts are moved into their buffers,
-    /// then each buffer is read with its link's policy (`sim`: in simulated time).
+    /// already; for every other, samples arrived from other threads or hosts are moved into their
+    /// buffers, then each buffer is read with its link's policy (`sim`: in simulated time). Called only
+    /// for a node with a ring-fed input.
     #[inline]
     pub(crate) fn read_inputs(
         &mut self,
@@ -181,10 +188,8 @@ impl Signals {
         abort: &AtomicBool,
     ) -> Result<(), Aborted> {
         for i in inputs {
-            let input = &mut self.inputs[i];
-            if input.direct {
-                input.new_samples = std::mem::take(&mut input.pending);
-            } else if input.connected {
+            let input = &self.inputs[i];
+            if input.connected && !input.direct {
                 self.read_ring(i, now, sim, abort)?;
             }
         }
@@ -212,7 +217,7 @@ impl Signals {
                 .map_err(|_| Aborted)?;
         }
         let input = &mut self.inputs[i];
-        let values = &mut self.input_values[input.at..input.at + input.width];
+        let values = &mut self.input_values[input.values()];
         feed.reader.read(buf, now, input, values);
         Ok(())
     }
@@ -256,16 +261,14 @@ impl Signals {
             direct,
             ..
         } = self;
-        let values = &output_values[out.at..out.at + out.width];
+        let values = &output_values[out.values()];
         if !valid(out.elem, values) {
             return false;
         }
         for d in &direct[out.direct.0 as usize..out.direct.1 as usize] {
             let at = d.at as usize;
-            copy_values(&mut input_values[at..at + out.width], values);
-            let input = &mut inputs[d.input as usize];
-            input.stamp = Some(now);
-            input.pending = input.pending.saturating_add(1);
+            copy_values(&mut input_values[at..at + values.len()], values);
+            inputs[d.input as usize].set_stamp(now);
         }
         true
     }
@@ -275,7 +278,7 @@ impl Signals {
     fn refused(&mut self, o: usize, id: &str, now: Time) {
         let (out, route) = (&self.outputs[o], &mut self.routes[o]);
         if !std::mem::replace(&mut route.warned, true) {
-            let values = &self.output_values[out.at..out.at + out.width];
+            let values = &self.output_values[out.values()];
             tracing::warn!(
                 component = %id,
                 "output `{}` produced {values:?} at {now}; the sample is dropped (consumers keep the previous value) and further ones are counted in the run summary",
@@ -289,7 +292,7 @@ impl Signals {
     #[inline(never)]
     fn send(&mut self, o: usize, valid: bool, now: Time, next: Time) -> Result<(), Aborted> {
         let out = &self.outputs[o];
-        let values = &self.output_values[out.at..out.at + out.width];
+        let values = &self.output_values[out.values()];
         for sink in &mut self.routes[o].sinks {
             match sink {
                 Sink::Local(b) => {
