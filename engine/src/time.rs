@@ -178,7 +178,7 @@ pub(crate) struct TickClock {
     rem: u64,
     step_q: u64,
     step_r: u64,
-    num: u64,
+    rate: Rate,
 }
 
 impl TickClock {
@@ -190,7 +190,7 @@ impl TickClock {
             rem: 0,
             step_q: (p / rate.num as u128) as u64,
             step_r: (p % rate.num as u128) as u64,
-            num: rate.num,
+            rate,
         }
     }
     /// A clock whose current tick is `k` (for a component that joins a running timeline).
@@ -201,6 +201,10 @@ impl TickClock {
         c.time_ns = (kp / rate.num as u128) as u64;
         c.rem = (kp % rate.num as u128) as u64;
         c
+    }
+    /// The rate it ticks at.
+    pub fn rate(&self) -> Rate {
+        self.rate
     }
     /// The index of the current tick.
     pub fn tick(&self) -> u64 {
@@ -221,8 +225,8 @@ impl TickClock {
         self.tick += 1;
         self.time_ns += self.step_q;
         self.rem += self.step_r;
-        if self.rem >= self.num {
-            self.rem -= self.num;
+        if self.rem >= self.rate.num {
+            self.rem -= self.rate.num;
             self.time_ns += 1;
         }
     }

@@ -209,9 +209,8 @@ impl StartContext<'_> {
 /// What `step` sees: the tick's time, the resampled inputs and the outputs to write, each reached
 /// through the handle its declaration returned. Reading and writing never allocates.
 pub struct StepContext<'a> {
-    /// The component's clock, at this tick.
+    /// The component's clock (and rate), at this tick.
     pub(crate) clock: &'a TickClock,
-    pub(crate) rate: Rate,
     /// The component's inputs, and the partition's input values they point into.
     pub(crate) inputs: &'a [InputState],
     pub(crate) input_values: &'a [f64],
@@ -232,11 +231,11 @@ impl<'a> StepContext<'a> {
         self.clock.tick()
     }
     pub fn rate(&self) -> Rate {
-        self.rate
+        self.clock.rate()
     }
     /// The nominal period in seconds.
     pub fn dt(&self) -> f64 {
-        1.0 / self.rate.as_hz_f64()
+        1.0 / self.clock.rate().as_hz_f64()
     }
 
     #[inline]
@@ -254,7 +253,10 @@ impl<'a> StepContext<'a> {
     #[inline]
     fn output_of(&mut self, o: usize) -> &mut [f64] {
         let state = &mut self.outputs[o];
-        state.publish = true;
+        // Written only when it changes, so that a tick leaves the output states' memory clean.
+        if !state.publish {
+            state.publish = true;
+        }
         &mut self.output_values[state.values()]
     }
 

@@ -57,7 +57,7 @@ impl Rig {
 
     /// Lets the harness feed input `port` of node `node` under `name`.
     pub fn expose_input(&mut self, name: String, node: usize, port: usize, spec: InputSpec) {
-        let rate = self.partition.nodes[node].rate;
+        let rate = self.partition.nodes[node].clock.rate();
         self.inputs.push(FedInput {
             name,
             node,
@@ -171,7 +171,8 @@ impl Rig {
             return;
         }
         for node in &mut self.partition.nodes {
-            node.clock = crate::time::TickClock::at_tick(node.rate, node.rate.ticks_before(t));
+            let rate = node.clock.rate();
+            node.clock = crate::time::TickClock::at_tick(rate, rate.ticks_before(t));
         }
         self.now = t;
     }

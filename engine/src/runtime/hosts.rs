@@ -98,7 +98,8 @@ pub(super) fn start(
     let start = net.start(clock, abort)?;
     if start.join_at > Time::ZERO {
         for n in partitions.iter_mut().flat_map(|p| p.nodes.iter_mut()) {
-            n.clock = TickClock::at_tick(n.rate, n.rate.ticks_before(start.join_at));
+            let rate = n.clock.rate();
+            n.clock = TickClock::at_tick(rate, rate.ticks_before(start.join_at));
         }
     }
     Ok(WallClock::starting_at(start.origin))

@@ -74,9 +74,9 @@ impl RunReport {
                 components.push(ComponentReport {
                     id: about.id.clone(),
                     kind: about.kind.clone(),
-                    rate: n.rate,
+                    rate: n.clock.rate(),
                     thread: p.name.clone().unwrap_or_else(|| "main".into()),
-                    steps: n.steps,
+                    steps: n.steps(about),
                     step_ns: about
                         .stats
                         .step_ns

@@ -138,10 +138,11 @@ impl Partition {
         for about in &mut self.about {
             about.stats.step_ns.get_or_insert_with(Box::default);
         }
-        for (node, about) in self.nodes.iter_mut().zip(&self.about) {
+        for (node, about) in self.nodes.iter_mut().zip(&mut self.about) {
+            about.first_tick = node.clock.tick();
             let mut ctx = StartContext {
                 id: &about.id,
-                rate: node.rate,
+                rate: node.clock.rate(),
                 clock,
             };
             match catch_unwind(AssertUnwindSafe(|| node.component.start(&mut ctx))) {
@@ -192,25 +193,26 @@ impl Partition {
         clock: WallClock,
         abort: &AtomicBool,
     ) -> Result<(), RunError> {
-        let mut stepping = (0, Time::ZERO);
+        let mut stepping = 0;
         // The loop is compiled once per clock mode, so that simulated time carries no wall-clock test.
         let run = catch_unwind(AssertUnwindSafe(|| match mode {
             ClockMode::Wall => self.tick_loop::<true>(end, clock, abort, &mut stepping),
             ClockMode::Sim => self.tick_loop::<false>(end, clock, abort, &mut stepping),
         }));
         run.unwrap_or_else(|payload| {
-            let (k, at) = stepping;
-            Err(self.about[k].panicked(at, &*payload))
+            // A component panics in its step, before its clock moves on: the clock is at the tick.
+            let k = stepping;
+            Err(self.about[k].panicked(self.nodes[k].clock.time(), &*payload))
         })
     }
 
-    /// The tick loop (`WALL`: in wall-clock time); `stepping` says which node and instant it is at.
+    /// The tick loop (`WALL`: in wall-clock time); `stepping` says which node it is at.
     fn tick_loop<const WALL: bool>(
         &mut self,
         end: Time,
         mut clock: WallClock,
         abort: &AtomicBool,
-        stepping: &mut (usize, Time),
+        stepping: &mut usize,
     ) -> Result<(), RunError> {
         let ahead = self.prefetch_targets();
         let Partition {
@@ -245,7 +247,7 @@ impl Partition {
             for (k, ((node, about), &ahead)) in walk.enumerate() {
                 prefetch::prefetch(ahead as *const u8);
                 if node.clock.time() == now {
-                    *stepping = (k, now);
+                    *stepping = k;
                     step_node::<WALL>(node, about, signals, now, &run)?;
                     if WALL {
                         report_lateness(about, late_seen, late_max);

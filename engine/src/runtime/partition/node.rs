@@ -21,12 +21,10 @@ pub(crate) struct Node {
     pub component: Box<dyn Component>,
     /// The next tick to run and its time.
     pub clock: TickClock,
-    pub rate: Rate,
     /// Where its inputs (their states and feeds) lie in the partition's signals.
     inputs: Slots,
     /// Where its outputs (their states and routes) lie in the partition's signals.
     outputs: Slots,
-    pub steps: u64,
     /// Simulated time: the next tick whose step time is measured.
     next_timed: u64,
     /// Whether an input is fed from a ring (only those need reading before a step; a direct input
@@ -41,6 +39,8 @@ pub(crate) struct About {
     pub stats: NodeStats,
     /// Picks the ticks timed in simulated time.
     seed: u64,
+    /// The tick it started at (0, or where a host joining a run under way joined).
+    pub first_tick: u64,
 }
 
 /// A range of a partition's port slots.
@@ -72,13 +72,16 @@ impl Node {
         Node {
             component,
             clock: TickClock::new(rate),
-            rate,
             inputs: Slots::new(inputs),
             outputs: Slots::new(outputs),
-            steps: 0,
             next_timed: 0,
             reads_rings: false,
         }
+    }
+
+    /// How many steps it has run: a step that returns moves its clock on.
+    pub(crate) fn steps(&self, about: &About) -> u64 {
+        self.clock.tick() - about.first_tick
     }
 
     /// Its inputs' slots in the partition's signals.
@@ -115,7 +118,6 @@ impl Node {
         let timed = WALL || tick == self.next_timed;
         let mut ctx = StepContext {
             clock: &self.clock,
-            rate: self.rate,
             inputs: &signals.inputs[self.inputs.range()],
             input_values: &signals.input_values,
             outputs: &mut signals.outputs[self.outputs.range()],
@@ -123,7 +125,6 @@ impl Node {
         };
         let t0 = if timed { timer.raw() } else { 0 };
         let result = self.component.step(&mut ctx);
-        self.steps += 1;
         let mut finished = None;
         if timed {
             let ns = timer.delta_as_nanos(t0, timer.raw());
@@ -146,6 +147,7 @@ impl About {
             kind,
             stats: NodeStats::default(),
             seed,
+            first_tick: 0,
         }
     }
 

@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::port::{ElemType, InputSpec, PortList};
 use crate::runtime::error::RunError;
-use crate::signal::{copy_values, InputState, LinkBuffer, OutputState, Reader};
+use crate::signal::{InputState, LinkBuffer, OutputState, Reader};
 use crate::time::{Span, Time};
 use crate::transport::{Inbound, Outbound};
 
@@ -236,24 +236,27 @@ impl Signals {
         let mut rejected = 0;
         for o in outputs {
             let out = &mut self.outputs[o];
-            let publish = std::mem::replace(&mut out.publish, true);
-            let out = out.clone();
-            let valid = publish && self.write_direct(&out, now);
+            let (publish, has_sinks) = (out.publish, out.has_sinks);
+            if !publish {
+                out.publish = true;
+            }
+            let valid = publish && self.write_direct(o, now);
             if publish && !valid {
                 rejected += 1;
                 self.refused(o, id, now);
             }
-            if out.has_sinks {
+            if has_sinks {
                 self.send(o, valid, now, next)?;
             }
         }
         Ok(rejected)
     }
 
-    /// Whether `out`'s values may be published; if so, writes them with stamp `now` into every input
-    /// it writes directly.
+    /// Whether output `o`'s values may be published; if so, writes them with stamp `now` into every
+    /// input it writes directly.
     #[inline(always)]
-    fn write_direct(&mut self, out: &OutputState, now: Time) -> bool {
+    fn write_direct(&mut self, o: usize, now: Time) -> bool {
+        let out = &self.outputs[o];
         let Signals {
             inputs,
             input_values,
@@ -265,10 +268,14 @@ impl Signals {
         if !valid(out.elem, values) {
             return false;
         }
-        for d in &direct[out.direct.0 as usize..out.direct.1 as usize] {
-            let at = d.at as usize;
-            copy_values(&mut input_values[at..at + values.len()], values);
-            inputs[d.input as usize].set_stamp(now);
+        let targets = &direct[out.direct.0 as usize..out.direct.1 as usize];
+        if let [value] = values {
+            for d in targets {
+                input_values[d.at as usize] = *value;
+                inputs[d.input as usize].set_stamp(now);
+            }
+        } else {
+            write_wide(targets, values, inputs, input_values, now);
         }
         true
     }
@@ -312,12 +319,31 @@ impl Signals {
     }
 }
 
+/// Writes the channels of a wide output into the inputs `targets` (off the one-channel path, which
+/// is inlined into the tick: a loop of copies would spill its registers around it).
+#[inline(never)]
+fn write_wide(
+    targets: &[DirectTarget],
+    values: &[f64],
+    inputs: &mut [InputState],
+    input_values: &mut [f64],
+    now: Time,
+) {
+    for d in targets {
+        let at = d.at as usize;
+        input_values[at..at + values.len()].copy_from_slice(values);
+        inputs[d.input as usize].set_stamp(now);
+    }
+}
+
 /// Whether values may be published on a port of element type `elem`: finite numbers, and for a bool
 /// port exactly 0 or 1.
+#[inline(always)]
 fn valid(elem: ElemType, values: &[f64]) -> bool {
-    match elem {
-        ElemType::F64 => values.iter().all(|v| v.is_finite()),
-        ElemType::Bool => values.iter().all(|v| *v == 0.0 || *v == 1.0),
+    match (elem, values) {
+        (ElemType::F64, [v]) => v.is_finite(),
+        (ElemType::F64, _) => values.iter().all(|v| v.is_finite()),
+        (ElemType::Bool, _) => values.iter().all(|v| *v == 0.0 || *v == 1.0),
     }
 }
 
