@@ -236,7 +236,9 @@ fn loading(registry: &Registry) {
 }
 
 /// `MYOFLOW_BENCH_PROFILE=N`: one run of the N-gain chain for a tenth of the steps and nothing else,
-/// for a profiler (`valgrind --tool=callgrind --toggle-collect='*tick_loop*'`).
+/// for a profiler (`valgrind --tool=callgrind --toggle-collect='*Partition*ticks*'`);
+/// `MYOFLOW_BENCH_TICKS=K` runs K ticks instead (a long run of a large chain, whose first cold ticks
+/// would otherwise weigh).
 fn profile_only(registry: &Registry) -> bool {
     let Some(n) = std::env::var("MYOFLOW_BENCH_PROFILE")
         .ok()
@@ -244,7 +246,10 @@ fn profile_only(registry: &Registry) -> bool {
     else {
         return false;
     };
-    let ticks = STEPS / 10 / (n as u64 + 1);
+    let ticks = std::env::var("MYOFLOW_BENCH_TICKS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(STEPS / 10 / (n as u64 + 1));
     let (wall, steps, bytes) =
         measure(&chain(n, &["1 kHz"]), n, Span::from_millis(ticks), registry);
     println!(

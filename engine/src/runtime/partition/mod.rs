@@ -20,7 +20,7 @@ pub(crate) use node::{About, Node, SIM_TIMING_MEAN_GAP};
 pub(crate) use signals::{Feed, RingFeed, Signals, Sink};
 
 /// How many nodes ahead of the one stepping the tick loop asks for a component's memory.
-const PREFETCH_AHEAD: usize = 8;
+const PREFETCH_AHEAD: usize = 16;
 
 pub(crate) struct Partition {
     pub name: Option<String>,
