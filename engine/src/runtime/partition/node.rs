@@ -199,6 +199,12 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_node_is_what_the_overhead_notes_say() {
+        // docs/engine_overhead.md counts the bytes a step reads; a node is 104 of them.
+        assert_eq!(std::mem::size_of::<Node>(), 104);
+    }
+
+    #[test]
     fn the_timed_ticks_are_one_in_the_mean_gap_and_never_periodic() {
         let seed = fnv1a(b"g0");
         let mut timed = vec![0u64];
