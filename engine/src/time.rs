@@ -439,6 +439,7 @@ mod tests {
                 if k % 9973 == 0 {
                     let j = TickClock::at_tick(rate, k);
                     assert_eq!((j.time(), j.rem), (c.time(), c.rem));
+                    assert_eq!(j.previous(), c.previous());
                 }
                 c.advance();
             }
