@@ -4,6 +4,7 @@
 mod node;
 mod prefetch;
 mod signals;
+mod step_times;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -15,6 +16,8 @@ use crate::runtime::clock::WallClock;
 use crate::runtime::error::RunError;
 use crate::runtime::gate::StartGate;
 use crate::time::{ClockMode, Rate, Span, Time};
+
+use step_times::StepTimes;
 
 pub(crate) use node::{About, Node, SIM_TIMING_MEAN_GAP};
 pub(crate) use signals::{Feed, RingFeed, Signals, Sink};
@@ -64,7 +67,8 @@ impl Partition {
         ports: &PortList,
     ) -> usize {
         let (inputs, outputs) = self.signals.add_ports(ports);
-        self.nodes.push(Node::new(component, rate, inputs, outputs));
+        self.nodes
+            .push(Node::new(&id, component, rate, inputs, outputs));
         self.about.push(About::new(id, kind));
         self.nodes.len() - 1
     }
@@ -195,10 +199,13 @@ impl Partition {
     ) -> Result<(), RunError> {
         let mut stepping = 0;
         // The loop is compiled once per clock mode, so that simulated time carries no wall-clock test.
+        let mut times = StepTimes::with_room_for(self.nodes.len());
         let run = catch_unwind(AssertUnwindSafe(|| match mode {
-            ClockMode::Wall => self.tick_loop::<true>(end, clock, abort, &mut stepping),
-            ClockMode::Sim => self.tick_loop::<false>(end, clock, abort, &mut stepping),
+            ClockMode::Wall => self.tick_loop::<true>(end, clock, abort, &mut stepping, &mut times),
+            ClockMode::Sim => self.tick_loop::<false>(end, clock, abort, &mut stepping, &mut times),
         }));
+        // What was measured is kept however the loop ended.
+        times.fold(&mut self.about);
         run.unwrap_or_else(|payload| {
             // A component panics in its step, before its clock moves on: the clock is at the tick.
             let k = stepping;
@@ -213,6 +220,7 @@ impl Partition {
         mut clock: WallClock,
         abort: &AtomicBool,
         stepping: &mut usize,
+        times: &mut StepTimes,
     ) -> Result<(), RunError> {
         let ahead = self.prefetch_targets();
         let Partition {
@@ -236,10 +244,11 @@ impl Partition {
             if WALL {
                 clock.wait_until(now);
             }
-            let run = Run {
+            let mut run = Run {
                 clock,
                 abort,
                 timer,
+                times,
             };
             // One pass steps the components due now and finds the next instant.
             let mut next = Time(u64::MAX);
@@ -248,13 +257,14 @@ impl Partition {
                 prefetch::prefetch(ahead as *const u8);
                 if node.clock.time() == now {
                     *stepping = k;
-                    step_node::<WALL>(node, about, signals, now, &run)?;
+                    step_node::<WALL>(k, node, about, signals, now, &mut run)?;
                     if WALL {
                         report_lateness(about, late_seen, late_max);
                     }
                 }
                 next = next.min(node.clock.time());
             }
+            run.times.pass_done(abouts);
             now = next;
         }
         Ok(())
@@ -278,21 +288,23 @@ struct Run<'a> {
     clock: WallClock,
     abort: &'a AtomicBool,
     timer: &'a quanta::Clock,
+    times: &'a mut StepTimes,
 }
 
 /// One tick of `node`: its inputs read, its step run, its outputs published.
 #[inline]
 fn step_node<const WALL: bool>(
+    k: usize,
     node: &mut Node,
     about: &mut About,
     signals: &mut Signals,
     now: Time,
-    run: &Run<'_>,
+    run: &mut Run<'_>,
 ) -> Result<(), RunError> {
     if node.reads_rings {
         signals.read_inputs(node.inputs(), now, !WALL, run.abort)?;
     }
-    let finished = node.step::<WALL>(about, signals, now, run.clock, run.timer)?;
+    let finished = node.step::<WALL>(k, about, signals, now, run.clock, run.timer, run.times)?;
     node.clock.advance();
     let next = node.clock.time();
     if WALL && finished.is_some_and(|f| f > run.clock.instant_of(next)) {

@@ -12,6 +12,7 @@ use crate::runtime::stats::NodeStats;
 use crate::time::{Rate, TickClock, Time};
 
 use super::signals::{slot32, Signals};
+use super::step_times::StepTimes;
 
 /// In simulated time, step times are measured on one tick in this many, on average.
 pub(crate) const SIM_TIMING_MEAN_GAP: u64 = 64;
@@ -30,6 +31,8 @@ pub(crate) struct Node {
     /// Whether an input is fed from a ring (only those need reading before a step; a direct input
     /// has been written by its producer already).
     pub reads_rings: bool,
+    /// Picks the ticks timed in simulated time (a hash of the component's id).
+    timing_seed: u32,
 }
 
 /// What only reports, logs and errors need of a component, beside its [`Node`].
@@ -37,8 +40,6 @@ pub(crate) struct About {
     pub id: String,
     pub kind: String,
     pub stats: NodeStats,
-    /// Picks the ticks timed in simulated time.
-    seed: u64,
     /// The tick it started at (0, or where a host joining a run under way joined).
     pub first_tick: u64,
 }
@@ -64,6 +65,7 @@ impl Slots {
 
 impl Node {
     pub(crate) fn new(
+        id: &str,
         component: Box<dyn Component>,
         rate: Rate,
         inputs: Range<usize>,
@@ -76,6 +78,7 @@ impl Node {
             outputs: Slots::new(outputs),
             next_timed: 0,
             reads_rings: false,
+            timing_seed: timing_seed(id),
         }
     }
 
@@ -94,21 +97,24 @@ impl Node {
         self.outputs.range()
     }
 
-    /// Runs the component's step, caught and (when measured) timed; in wall clock returns when it
-    /// finished.
+    /// Runs the component's step, caught and (when measured) timed into `times` as node `k`; in wall
+    /// clock returns when it finished.
     ///
     /// Step time comes from the TSC (a few ns per read); the wall clock's own time only where lateness
     /// needs it. Wall clock times every step (lateness and overruns need it). Sim clock times a random
     /// sample of the ticks, one in [`SIM_TIMING_MEAN_GAP`] on average and the first always, so that
-    /// timing (two TSC reads and a histogram's cache lines) does not dominate the cost of small steps.
+    /// timing (two TSC reads and a sample kept) does not dominate the cost of small steps.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn step<const WALL: bool>(
         &mut self,
+        k: usize,
         about: &mut About,
         signals: &mut Signals,
         now: Time,
         clock: WallClock,
         timer: &quanta::Clock,
+        times: &mut StepTimes,
     ) -> Result<Option<Instant>, RunError> {
         let started = WALL.then(Instant::now);
         if let (Some(started), Some(lateness)) = (started, &mut about.stats.lateness_ns) {
@@ -128,9 +134,9 @@ impl Node {
         let mut finished = None;
         if timed {
             let ns = timer.delta_as_nanos(t0, timer.raw());
-            about.stats.record_step(ns);
+            times.push(k, ns);
             finished = started.map(|s| s + std::time::Duration::from_nanos(ns));
-            self.next_timed = next_timed(about.seed, tick);
+            self.next_timed = next_timed(self.timing_seed, tick);
         }
         match result {
             Ok(()) => Ok(finished),
@@ -141,12 +147,10 @@ impl Node {
 
 impl About {
     pub(crate) fn new(id: String, kind: String) -> About {
-        let seed = fnv1a(id.as_bytes());
         About {
             id,
             kind,
             stats: NodeStats::default(),
-            seed,
             first_tick: 0,
         }
     }
@@ -175,8 +179,15 @@ impl About {
 /// later, uniformly (so one tick in [`SIM_TIMING_MEAN_GAP`] on average). The gap is a hash of the
 /// component's seed and the tick: the same ticks are timed run after run, and the sample does not
 /// lock onto a component's own period, as every k-th tick would.
-fn next_timed(seed: u64, tick: u64) -> u64 {
-    tick + 1 + splitmix64(seed ^ tick) % (2 * SIM_TIMING_MEAN_GAP - 1)
+fn next_timed(seed: u32, tick: u64) -> u64 {
+    tick + 1 + splitmix64((u64::from(seed) << 32) ^ tick) % (2 * SIM_TIMING_MEAN_GAP - 1)
+}
+
+/// The seed that picks a component's timed ticks: FNV-1a of its id, folded to 32 bits (so that it
+/// fits beside the rest of the node).
+fn timing_seed(id: &str) -> u32 {
+    let h = fnv1a(id.as_bytes());
+    (h ^ (h >> 32)) as u32
 }
 
 /// SplitMix64's output function: a well-mixed 64-bit hash of `x`.
@@ -206,7 +217,7 @@ mod tests {
 
     #[test]
     fn the_timed_ticks_are_one_in_the_mean_gap_and_never_periodic() {
-        let seed = fnv1a(b"g0");
+        let seed = timing_seed("g0");
         let mut timed = vec![0u64];
         while *timed.last().unwrap() < 1_000_000 {
             timed.push(next_timed(seed, *timed.last().unwrap()));
@@ -233,15 +244,15 @@ mod tests {
 
     #[test]
     fn two_components_are_timed_on_different_ticks() {
-        let ticks = |id: &[u8]| {
-            let seed = fnv1a(id);
+        let ticks = |id: &str| {
+            let seed = timing_seed(id);
             let mut t = vec![0u64];
             while *t.last().unwrap() < 100_000 {
                 t.push(next_timed(seed, *t.last().unwrap()));
             }
             t
         };
-        let (a, b) = (ticks(b"g0"), ticks(b"g1"));
+        let (a, b) = (ticks("g0"), ticks("g1"));
         let common = a.iter().filter(|t| b.binary_search(t).is_ok()).count();
         assert!(common < a.len() / 10, "{common} of {}", a.len());
     }
