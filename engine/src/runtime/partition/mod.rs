@@ -22,7 +22,8 @@ use step_times::StepTimes;
 pub(crate) use node::{About, Node, SIM_TIMING_MEAN_GAP};
 pub(crate) use signals::{Feed, RingFeed, Signals, Sink};
 
-/// How many nodes ahead of the one stepping the tick loop asks for a component's memory.
+/// How many nodes ahead of the one stepping the tick loop asks for a component's memory (read from
+/// that node as the loop passes: the nodes lie in one array, which the CPU streams in by itself).
 const PREFETCH_AHEAD: usize = 16;
 
 pub(crate) struct Partition {
@@ -222,7 +223,6 @@ impl Partition {
         stepping: &mut usize,
         times: &mut StepTimes,
     ) -> Result<(), RunError> {
-        let ahead = self.prefetch_targets();
         let Partition {
             nodes,
             about: abouts,
@@ -252,9 +252,11 @@ impl Partition {
             };
             // One pass steps the components due now and finds the next instant.
             let mut next = Time(u64::MAX);
-            let walk = nodes.iter_mut().zip(abouts.iter_mut()).zip(&ahead);
-            for (k, ((node, about), &ahead)) in walk.enumerate() {
-                prefetch::prefetch(ahead as *const u8);
+            for k in 0..nodes.len() {
+                if let Some(later) = nodes.get(k + PREFETCH_AHEAD) {
+                    prefetch::prefetch(&*later.component);
+                }
+                let (node, about) = (&mut nodes[k], &mut abouts[k]);
                 if node.clock.time() == now {
                     *stepping = k;
                     step_node::<WALL>(k, node, about, signals, now, &mut run)?;
@@ -268,18 +270,6 @@ impl Partition {
             now = next;
         }
         Ok(())
-    }
-
-    /// For each node, the address of the component [`PREFETCH_AHEAD`] nodes later (0 past the end):
-    /// what the tick loop asks the CPU to start loading as it reaches the node.
-    fn prefetch_targets(&self) -> Vec<usize> {
-        (0..self.nodes.len())
-            .map(|k| {
-                self.nodes.get(k + PREFETCH_AHEAD).map_or(0, |n| {
-                    &*n.component as *const dyn Component as *const u8 as usize
-                })
-            })
-            .collect()
     }
 }
 
