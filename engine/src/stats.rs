@@ -75,12 +75,6 @@ impl Histogram {
         self.max = self.max.max(v);
     }
 
-    /// Where recording `v` writes: the totals and the counter of its bucket (for a caller that asks
-    /// the CPU for them ahead of time).
-    pub(crate) fn addresses_for(&self, v: u64) -> (*const u64, *const u32) {
-        (&self.count, &self.counts[bucket(v)])
-    }
-
     pub fn count(&self) -> u64 {
         self.count
     }

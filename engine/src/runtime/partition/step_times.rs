@@ -6,15 +6,10 @@
 //! on. Appending to one buffer touches memory the loop has just used; the fold then increments
 //! thousands of counters that do not depend on each other, whose misses the CPU overlaps.
 
-use super::prefetch::prefetch;
 use super::About;
 
 /// Samples kept before a pass ends with a fold.
 const BATCH: usize = 1024;
-
-/// How many samples ahead of the one it records the fold asks for the memory of a histogram (and,
-/// twice as far ahead, of the component's [`About`] that points to it).
-const FOLD_AHEAD: usize = 8;
 
 /// One measured step: the node (its index in the partition) and how long it took.
 #[derive(Clone, Copy, Debug)]
@@ -59,28 +54,11 @@ impl StepTimes {
     }
 
     /// Records every kept sample in its node's histogram, and empties the buffer.
-    ///
-    /// Each sample reaches a histogram no other sample of the batch touches, most of them out of
-    /// cache: the fold asks for the counter a sample will increment (and the histogram's totals)
-    /// [`FOLD_AHEAD`] samples before it gets there, and for the `About` that points to them twice as
-    /// far ahead, so that those misses overlap rather than follow one another.
     #[inline(never)]
     pub(crate) fn fold(&mut self, abouts: &mut [About]) {
-        let samples = &self.samples;
-        for (i, s) in samples.iter().enumerate() {
-            if let Some(far) = samples.get(i + 2 * FOLD_AHEAD) {
-                prefetch(&abouts[far.node as usize]);
-            }
-            if let Some(near) = samples.get(i + FOLD_AHEAD) {
-                if let Some(h) = abouts[near.node as usize].stats.step_ns.as_deref() {
-                    let (totals, counter) = h.addresses_for(near.ns);
-                    prefetch(totals);
-                    prefetch(counter);
-                }
-            }
+        for s in self.samples.drain(..) {
             abouts[s.node as usize].stats.record_step(s.ns);
         }
-        self.samples.clear();
     }
 }
 
