@@ -79,7 +79,7 @@ mod tests {
         let capacity = times.samples.capacity();
         for pass in 0..BATCH {
             for k in 0..3 {
-                if (pass + k) % 2 == 0 {
+                if (pass + k).is_multiple_of(2) {
                     times.push(k, 10 + k as u64);
                 }
             }
@@ -88,7 +88,7 @@ mod tests {
         // Some were folded along the way, the rest when the loop ends.
         assert!(count(&abouts, 0) > 0 && times.samples.len() < BATCH);
         times.fold(&mut abouts);
-        let timed = |k: usize| (0..BATCH).filter(|p| (p + k) % 2 == 0).count() as u64;
+        let timed = |k: usize| (0..BATCH).filter(|p| (p + k).is_multiple_of(2)).count() as u64;
         for k in 0..3 {
             assert_eq!(count(&abouts, k), timed(k), "node {k}");
         }
