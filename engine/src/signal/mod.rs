@@ -10,7 +10,7 @@ pub(crate) mod state;
 pub use buffer::LinkBuffer;
 pub use policy::Resample;
 pub(crate) use reader::Reader;
-pub(crate) use state::{InputState, OutputState};
+pub(crate) use state::{DirectTarget, InputState, OutputState};
 
 /// Copies one sample's channels; a single channel without a call to `memcpy` (most ports are one or
 /// a few channels wide, and a sample is copied at every push and every read).

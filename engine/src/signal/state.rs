@@ -141,8 +141,11 @@ pub struct OutputState {
     /// The index of channel 0 in the partition's output values.
     at: u32,
     width: u32,
-    /// The inputs it writes directly: a range of the partition's direct targets.
-    pub(crate) direct: (u32, u32),
+    /// The first input it writes directly, held here so that the tick of an output with one such
+    /// input (most of them) reads no other memory to write it; [`DirectTarget::NONE`] for none.
+    pub(crate) first: DirectTarget,
+    /// The other inputs it writes directly: a range of the partition's direct targets.
+    pub(crate) more: (u32, u32),
     pub(crate) elem: ElemType,
     pub(crate) publish: bool,
     /// Whether it also goes to rings or outbound links (its route's sinks).
@@ -154,7 +157,8 @@ impl OutputState {
         OutputState {
             at: index32(at),
             width: index32(spec.ty.width),
-            direct: (0, 0),
+            first: DirectTarget::NONE,
+            more: (0, 0),
             elem: spec.ty.elem,
             publish: true,
             has_sinks: false,
@@ -171,6 +175,22 @@ impl OutputState {
     }
 }
 
+/// An input an output writes directly: its slot, and where its values lie (it has the output's width:
+/// the loader checks that a link's ends have the same type).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct DirectTarget {
+    pub(crate) input: u32,
+    pub(crate) at: u32,
+}
+
+impl DirectTarget {
+    /// No input (no partition has `u32::MAX` inputs: the loader's limits keep them far fewer).
+    pub(crate) const NONE: DirectTarget = DirectTarget {
+        input: u32::MAX,
+        at: u32::MAX,
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,6 +198,6 @@ mod tests {
     #[test]
     fn a_port_state_is_small() {
         assert_eq!(std::mem::size_of::<InputState>(), 40);
-        assert_eq!(std::mem::size_of::<OutputState>(), 20);
+        assert_eq!(std::mem::size_of::<OutputState>(), 28);
     }
 }

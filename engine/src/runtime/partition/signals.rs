@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::port::{ElemType, InputSpec, PortList};
 use crate::runtime::error::RunError;
-use crate::signal::{InputState, LinkBuffer, OutputState, Reader};
+use crate::signal::{DirectTarget, InputState, LinkBuffer, OutputState, Reader};
 use crate::time::{Span, Time};
 use crate::transport::{Inbound, Outbound};
 
@@ -55,14 +55,6 @@ pub(crate) struct Route {
     pub sinks: Vec<Sink>,
 }
 
-/// An input an output writes directly: its slot, and where its values lie (it has the output's width:
-/// the loader checks that a link's ends have the same type).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct DirectTarget {
-    input: u32,
-    at: u32,
-}
-
 /// A run stopped while a sample was on its way (another thread or host ended it).
 #[derive(Debug)]
 pub(crate) struct Aborted;
@@ -83,7 +75,8 @@ pub(crate) struct Signals {
     /// One per output, beside `outputs`.
     pub routes: Vec<Route>,
     pub output_values: Vec<f64>,
-    /// The inputs each output writes directly, each output's together.
+    /// The inputs each output writes directly besides its first (which its state holds), each
+    /// output's together.
     pub direct: Vec<DirectTarget>,
     pub buffers: Vec<LinkBuffer>,
     pub inbound: Vec<Box<dyn Inbound>>,
@@ -147,31 +140,29 @@ impl Signals {
     /// Called once, with every pair of the partition.
     pub(crate) fn set_direct(&mut self, mut pairs: Vec<(usize, usize)>) {
         pairs.sort_by_key(|&(output, _)| output);
-        self.direct = pairs
-            .iter()
-            .map(|&(output, input)| {
-                let (out, to) = (&self.outputs[output], &self.inputs[input]);
+        self.direct.clear();
+        let mut pairs = pairs.iter().peekable();
+        for (o, out) in self.outputs.iter_mut().enumerate() {
+            let start = self.direct.len();
+            while let Some(&(_, input)) = pairs.next_if(|&&(output, _)| output == o) {
+                let to = &self.inputs[input];
                 assert_eq!(
                     out.width(),
                     to.width(),
                     "a direct link joins ports of one width"
                 );
-                DirectTarget {
+                debug_assert!(to.direct, "connected as a direct feed");
+                let target = DirectTarget {
                     input: slot32(input),
                     at: slot32(to.at()),
+                };
+                if out.first == DirectTarget::NONE {
+                    out.first = target;
+                } else {
+                    self.direct.push(target);
                 }
-            })
-            .collect();
-        let mut k = 0;
-        for (o, out) in self.outputs.iter_mut().enumerate() {
-            let start = k;
-            while k < pairs.len() && pairs[k].0 == o {
-                k += 1;
             }
-            out.direct = (slot32(start), slot32(k));
-        }
-        for &(_, input) in &pairs {
-            debug_assert!(self.inputs[input].direct, "connected as a direct feed");
+            out.more = (slot32(start), slot32(self.direct.len()));
         }
     }
 
@@ -268,14 +259,20 @@ impl Signals {
         if !valid(out.elem, values) {
             return false;
         }
-        let targets = &direct[out.direct.0 as usize..out.direct.1 as usize];
+        let first = out.first;
+        if first == DirectTarget::NONE {
+            return true;
+        }
+        let more = &direct[out.more.0 as usize..out.more.1 as usize];
         if let [value] = values {
-            for d in targets {
+            input_values[first.at as usize] = *value;
+            inputs[first.input as usize].set_stamp(now);
+            for d in more {
                 input_values[d.at as usize] = *value;
                 inputs[d.input as usize].set_stamp(now);
             }
         } else {
-            write_wide(targets, values, inputs, input_values, now);
+            write_wide(first, more, values, inputs, input_values, now);
         }
         true
     }
@@ -319,17 +316,18 @@ impl Signals {
     }
 }
 
-/// Writes the channels of a wide output into the inputs `targets` (off the one-channel path, which
-/// is inlined into the tick: a loop of copies would spill its registers around it).
+/// Writes the channels of a wide output into the inputs `first` and `more` (off the one-channel
+/// path, which is inlined into the tick: a loop of copies would spill its registers around it).
 #[inline(never)]
 fn write_wide(
-    targets: &[DirectTarget],
+    first: DirectTarget,
+    more: &[DirectTarget],
     values: &[f64],
     inputs: &mut [InputState],
     input_values: &mut [f64],
     now: Time,
 ) {
-    for d in targets {
+    for d in std::iter::once(&first).chain(more) {
         let at = d.at as usize;
         input_values[at..at + values.len()].copy_from_slice(values);
         inputs[d.input as usize].set_stamp(now);
