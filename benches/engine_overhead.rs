@@ -5,8 +5,10 @@
 //!
 //! The graph: a 1 kHz `source.signal` sine feeding a chain of N `math.gain` components (N = 20, 200,
 //! 2000, 20 000), run in `sim` clock as fast as possible for about 12 million component steps (so every
-//! N costs the same), median of 3 runs; "ns/step" is the run's wall time over its component steps (run
-//! loop only: the graph is loaded, planned and built before the clock starts). The baseline computes the
+//! N costs the same), median of 3 runs; "myoflow" is the tick loop's wall time over its component steps
+//! (run loop only, as the baseline is: the runtime's `loop_wall`, without loading, building, starting
+//! and stopping the components or the run report), "whole run" the same over `Runtime::run`'s wall time
+//! with all of those but loading and building. The baseline computes the
 //! same sine and the same `gain · x + offset` per stage through a boxed trait object per stage. Then the
 //! mixed-rate chain (1 kHz → 400 Hz → 30 Hz, each rate a third of the chain), the teleoperation graph's
 //! simulated-time speed-up, and loading a 20 000-component graph (load, plan, build: time and peak heap).
@@ -85,9 +87,31 @@ fn build(graph: &str, registry: &Registry) -> (Runtime, usize) {
     (rt, held)
 }
 
-/// Runs `graph` for `duration`; (wall seconds of the run, component steps, heap per component: the
-/// most the runtime held while running, statistics made at start included).
-fn measure(graph: &str, n: usize, duration: Span, registry: &Registry) -> (f64, u64, usize) {
+/// What one run of a chain measured.
+#[derive(Clone, Copy)]
+struct Measured {
+    /// Wall seconds in the tick loop (`RunReport::loop_wall`).
+    loop_s: f64,
+    /// Wall seconds of `Runtime::run`, starting, stopping and the report included.
+    run_s: f64,
+    /// Component steps.
+    steps: u64,
+    /// Heap per component: the most the runtime held while running, statistics made at start
+    /// included.
+    bytes: usize,
+}
+
+impl Measured {
+    fn loop_ns(&self) -> f64 {
+        self.loop_s * 1e9 / self.steps as f64
+    }
+    fn run_ns(&self) -> f64 {
+        self.run_s * 1e9 / self.steps as f64
+    }
+}
+
+/// Runs `graph` (a chain of `n` gains) for `duration`.
+fn measure(graph: &str, n: usize, duration: Span, registry: &Registry) -> Measured {
     let before = LIVE.load(Ordering::Relaxed);
     let (rt, _) = build(graph, registry);
     PEAK.store(LIVE.load(Ordering::Relaxed), Ordering::Relaxed);
@@ -98,10 +122,14 @@ fn measure(graph: &str, n: usize, duration: Span, registry: &Registry) -> (f64, 
             duration: Some(duration),
         })
         .expect("runs");
-    let wall = t0.elapsed().as_secs_f64();
+    let run_s = t0.elapsed().as_secs_f64();
     let held = PEAK.load(Ordering::Relaxed).saturating_sub(before);
-    let steps = report.components.iter().map(|c| c.steps).sum();
-    (wall, steps, held / (n + 1))
+    Measured {
+        loop_s: report.loop_wall.as_secs_f64(),
+        run_s,
+        steps: report.components.iter().map(|c| c.steps).sum(),
+        bytes: held / (n + 1),
+    }
 }
 
 /// The same work by hand: one sine, then `gain · x + offset` through a boxed stage each.
@@ -149,8 +177,8 @@ fn median<T: Copy>(mut runs: Vec<(f64, T)>) -> (f64, T) {
 
 fn same_rate_chains(registry: &Registry) {
     println!(
-        "{:>7} {:>12} {:>11} {:>11} {:>8} {:>16}",
-        "N", "steps", "myoflow", "dyn Vec", "ratio", "bytes/component"
+        "{:>7} {:>12} {:>11} {:>11} {:>11} {:>8} {:>16}",
+        "N", "steps", "myoflow", "whole run", "dyn Vec", "ratio", "bytes/component"
     );
     for n in [20usize, 200, 2000, 20_000] {
         let ticks = STEPS / (n as u64 + 1);
@@ -159,21 +187,21 @@ fn same_rate_chains(registry: &Registry) {
         let _ = measure(&graph, n, Span::from_millis(10), registry); // warm-up
         let runs = (0..3)
             .map(|_| {
-                let (w, s, b) = measure(&graph, n, duration, registry);
-                (w, (s, b))
+                let m = measure(&graph, n, duration, registry);
+                (m.loop_s, m)
             })
             .collect();
-        let (wall, (steps, bytes)) = median(runs);
+        let (_, m) = median(runs);
         let (base_wall, base_steps) = median((0..3).map(|_| baseline(n, ticks)).collect());
-        let (ns, base_ns) = (
-            wall * 1e9 / steps as f64,
-            base_wall * 1e9 / base_steps as f64,
-        );
+        let (ns, base_ns) = (m.loop_ns(), base_wall * 1e9 / base_steps as f64);
         println!(
-            "{n:>7} {steps:>12} {:>8.1} ns {:>8.1} ns {:>7.1}x {bytes:>16}",
+            "{n:>7} {:>12} {:>8.1} ns {:>8.1} ns {:>8.1} ns {:>7.1}x {:>16}",
+            m.steps,
             ns,
+            m.run_ns(),
             base_ns,
-            ns / base_ns
+            ns / base_ns,
+            m.bytes
         );
     }
 }
@@ -183,15 +211,16 @@ fn mixed_rate_chain(registry: &Registry) {
     let graph = chain(n, &["1 kHz", "400 Hz", "30 Hz"]);
     let runs = (0..3)
         .map(|_| {
-            let (w, s, _) = measure(&graph, n, Span::from_secs(60), registry);
-            (w, s)
+            let m = measure(&graph, n, Span::from_secs(60), registry);
+            (m.loop_s, m)
         })
         .collect();
-    let (wall, steps) = median(runs);
+    let (_, m) = median(runs);
     println!(
-        "mixed-rate chain (20 gains, 1 kHz → 400 Hz → 30 Hz, 60 s): {:.1} ns/step, {:.0}x real time",
-        wall * 1e9 / steps as f64,
-        60.0 / wall
+        "mixed-rate chain (20 gains, 1 kHz → 400 Hz → 30 Hz, 60 s): {:.1} ns/step ({:.1} over the whole run), {:.0}x real time",
+        m.loop_ns(),
+        m.run_ns(),
+        60.0 / m.run_s
     );
 }
 
@@ -250,11 +279,13 @@ fn profile_only(registry: &Registry) -> bool {
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
         .unwrap_or(STEPS / 10 / (n as u64 + 1));
-    let (wall, steps, bytes) =
-        measure(&chain(n, &["1 kHz"]), n, Span::from_millis(ticks), registry);
+    let m = measure(&chain(n, &["1 kHz"]), n, Span::from_millis(ticks), registry);
     println!(
-        "N = {n}: {steps} steps, {:.1} ns/step, {bytes} bytes/component",
-        wall * 1e9 / steps as f64
+        "N = {n}: {} steps, {:.1} ns/step in the tick loop ({:.1} over the whole run), {} bytes/component",
+        m.steps,
+        m.loop_ns(),
+        m.run_ns(),
+        m.bytes
     );
     true
 }

@@ -45,6 +45,12 @@ fn run_json_holds_the_summary_the_science_tables_and_the_files_written_under_out
     assert_eq!(doc["graph"], "emg_teleop");
     assert_eq!(doc["clock"], "sim");
     assert_eq!(doc["simulated_s"], 4.0);
+    // The tick loop is a part of the run.
+    let (wall, in_loop) = (
+        doc["wall_s"].as_f64().unwrap(),
+        doc["loop_wall_s"].as_f64().unwrap(),
+    );
+    assert!(in_loop > 0.0 && in_loop <= wall, "{in_loop} of {wall}");
     let components = doc["components"].as_array().unwrap();
     let subject = components.iter().find(|c| c["id"] == "subject").unwrap();
     assert_eq!(subject["steps"], 4000);

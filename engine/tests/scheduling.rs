@@ -417,6 +417,13 @@ fn wall_clock_runs_in_real_time_and_reports_lateness() {
         "{:?}",
         report.wall
     );
+    // The tick loop is a part of the run: starting and stopping the components are not in it.
+    assert!(
+        !report.loop_wall.is_zero() && report.loop_wall <= report.wall,
+        "{:?} of {:?}",
+        report.loop_wall,
+        report.wall
+    );
     let fast = report.components.iter().find(|c| c.id == "fast").unwrap();
     assert_eq!(fast.steps, 50);
     // Lateness is recorded in wall clock only (a simulated run leaves it empty), and no tick of a 50 ms

@@ -47,6 +47,7 @@ pub fn report(r: &RunReport) -> Value {
         "clock": if wall { "wall" } else { "sim" },
         "simulated_s": r.simulated.as_secs_f64(),
         "wall_s": r.wall.as_secs_f64(),
+        "loop_wall_s": r.loop_wall.as_secs_f64(),
         "speedup": r.speedup(),
         "stopped_early": r.stopped_early,
         "components": r.components.iter().map(|c| component(c, wall)).collect::<Vec<_>>(),

@@ -31,7 +31,12 @@ pub struct RunReport {
     pub graph: String,
     pub clock: ClockMode,
     pub simulated: Span,
+    /// How long the run took, starting and stopping its components included.
     pub wall: Duration,
+    /// How long the tick loops ran: the longest of the scheduler threads', each from its first tick
+    /// to its last, without starting or stopping the components (what a step costs is this over the
+    /// steps).
+    pub loop_wall: Duration,
     pub components: Vec<ComponentReport>,
     /// The run was stopped on request ([`StopHandle`](super::StopHandle)) before its duration ended.
     pub stopped_early: bool,
@@ -98,11 +103,17 @@ impl RunReport {
                 });
             }
         }
+        let loop_wall = partitions
+            .iter()
+            .map(|p| p.loop_wall)
+            .max()
+            .unwrap_or_default();
         RunReport {
             graph,
             clock,
             simulated,
             wall,
+            loop_wall,
             components,
             stopped_early: false,
         }

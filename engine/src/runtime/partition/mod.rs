@@ -9,6 +9,7 @@ mod step_times;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use crate::component::{Component, StartContext};
 use crate::port::{InputSpec, PortList};
@@ -41,6 +42,8 @@ pub(crate) struct Partition {
     /// value last stored there.
     pub late_max: Arc<AtomicU64>,
     late_seen: u64,
+    /// How long its tick loop last ran, from its first tick to its last.
+    pub loop_wall: Duration,
 }
 
 impl Partition {
@@ -54,6 +57,7 @@ impl Partition {
             reached: Arc::new(AtomicU64::new(0)),
             late_max: Arc::new(AtomicU64::new(0)),
             late_seen: 0,
+            loop_wall: Duration::ZERO,
         }
     }
 
@@ -201,12 +205,14 @@ impl Partition {
         let mut stepping = 0;
         // The loop is compiled once per clock mode, so that simulated time carries no wall-clock test.
         let mut times = StepTimes::with_room_for(self.nodes.len());
+        let started = Instant::now();
         let run = catch_unwind(AssertUnwindSafe(|| match mode {
             ClockMode::Wall => self.tick_loop::<true>(end, clock, abort, &mut stepping, &mut times),
             ClockMode::Sim => self.tick_loop::<false>(end, clock, abort, &mut stepping, &mut times),
         }));
         // What was measured is kept however the loop ended.
         times.fold(&mut self.about);
+        self.loop_wall = started.elapsed();
         run.unwrap_or_else(|payload| {
             // A component panics in its step, before its clock moves on: the clock is at the tick.
             let k = stepping;
